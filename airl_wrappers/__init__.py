@@ -1,0 +1,47 @@
+"""AIRL (Fu, Luo & Levine, ICLR 2018) for Stable-Baselines3 and Gymnasium.
+
+Learn a reward with :class:`AIRLCallback`, save it, and train on it with
+:class:`LearnedRewardWrapper`.
+"""
+
+from airl_wrappers.callback import AIRLCallback, VariableHorizonWarning
+from airl_wrappers.demonstrations import (
+    Demonstrations,
+    Episode,
+    Transitions,
+    collect_demonstrations,
+)
+from airl_wrappers.errors import (
+    AIRLError,
+    DemonstrationsError,
+    RewardFileError,
+    SpaceMismatchError,
+    UnsupportedAlgorithmError,
+)
+from airl_wrappers.reward_file import LearnedReward, load_reward
+from airl_wrappers.reward_net import RewardNet, RewardNetConfig
+from airl_wrappers.vec_wrapper import LearnedRewardVecEnvWrapper
+from airl_wrappers.wrappers import LearnedRewardWrapper
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AIRLCallback",
+    "AIRLError",
+    "Demonstrations",
+    "DemonstrationsError",
+    "Episode",
+    "LearnedReward",
+    "LearnedRewardVecEnvWrapper",
+    "LearnedRewardWrapper",
+    "RewardFileError",
+    "RewardNet",
+    "RewardNetConfig",
+    "SpaceMismatchError",
+    "Transitions",
+    "UnsupportedAlgorithmError",
+    "VariableHorizonWarning",
+    "__version__",
+    "collect_demonstrations",
+    "load_reward",
+]

@@ -1,0 +1,362 @@
+"""AIRLCallback: AIRL (Alg. 1) inside any SB3 on-policy algorithm's ``learn`` loop.
+
+The one module that knows SB3's rollout buffer. At each rollout end it (1) adds the rollout to
+the replay of the last ``replay_iterations`` rollouts, (2) trains the discriminator on expert
+vs replayed samples, (3) relabels the buffer's rewards with f − α·log π, and (4) recomputes
+returns and advantages, which SB3 computed before ``on_rollout_end``.
+"""
+
+from __future__ import annotations
+
+import copy
+import io
+import os
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+from stable_baselines3.common.vec_env import VecNormalize, unwrap_vec_normalize
+
+from airl_wrappers._io import atomic_write
+from airl_wrappers.demonstrations import Demonstrations
+from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
+from airl_wrappers.errors import UnsupportedAlgorithmError
+from airl_wrappers.replay import Rollout, RolloutReplay
+from airl_wrappers.reward_file import save_reward_file
+from airl_wrappers.reward_net import RewardNet, RewardNetConfig
+from airl_wrappers.spaces import action_dim, check_supported, encode_actions, obs_dim
+
+
+class VariableHorizonWarning(UserWarning):
+    """Episodes end early, so the learned reward's constant offset acts as a survival bonus."""
+
+
+_HORIZON_MSG = (
+    "episodes end by true termination, so their lengths vary: the learned reward's constant "
+    "offset then means 'live longer' (if positive) or 'die sooner' (if negative), which the "
+    "discriminator does not control. Prefer fixed-horizon environments (no early termination)."
+)
+
+
+class AIRLCallback(BaseCallback):
+    """Learn an AIRL reward while an SB3 on-policy algorithm (TRPO, PPO, A2C) trains on it.
+
+    Args:
+        demonstrations: expert :class:`Demonstrations` or the path of a saved file.
+        state_only: g(s) (disentangled, transferable) rather than g(s, a).
+        replay_iterations: how many recent rollouts serve as negatives (App. D: 20).
+        entropy_weight: α in the policy reward f − α·log π; 1 gives log D − log(1 − D).
+        gamma: discount of the shaping term; defaults to the algorithm's gamma.
+        g_hidden: hidden widths of g; empty gives the linear g of App. D.
+        h_hidden: hidden widths of h (App. D: two layers of 32 ReLU units).
+        normalize_obs: standardise observations inside the reward model by expert statistics.
+        disc_updates: discriminator gradient steps per rollout.
+        disc_batch_size: expert samples and policy samples per step (each).
+        disc_lr: Adam learning rate of the discriminator.
+        seed: seeds the reward model's initialisation and minibatch sampling.
+    """
+
+    def __init__(
+        self,
+        demonstrations: Demonstrations | str | os.PathLike[str],
+        *,
+        state_only: bool = True,
+        replay_iterations: int = 20,
+        entropy_weight: float = 1.0,
+        gamma: float | None = None,
+        g_hidden: Sequence[int] = (),
+        h_hidden: Sequence[int] = (32, 32),
+        normalize_obs: bool = True,
+        disc_updates: int = 16,
+        disc_batch_size: int = 256,
+        disc_lr: float = 3e-4,
+        seed: int | None = None,
+        verbose: int = 0,
+    ) -> None:
+        super().__init__(verbose)
+        if not isinstance(demonstrations, Demonstrations):
+            demonstrations = Demonstrations.load(demonstrations)
+        self.demonstrations = demonstrations
+        self.state_only = state_only
+        self.entropy_weight = float(entropy_weight)
+        self.gamma = gamma
+        self.g_hidden = tuple(g_hidden)
+        self.h_hidden = tuple(h_hidden)
+        self.normalize_obs = normalize_obs
+        self.disc_updates = disc_updates
+        self.disc_batch_size = disc_batch_size
+        self.disc_lr = disc_lr
+        self.seed = seed
+        self.replay = RolloutReplay(replay_iterations)
+        self.reward_net: RewardNet | None = None
+        self.trainer: DiscriminatorTrainer | None = None
+        self.generator = torch.Generator()
+        self.n_rounds = 0
+        self._pending_state: dict[str, Any] | None = None
+        self._warned_horizon = False
+
+    @property
+    def algo(self) -> OnPolicyAlgorithm:
+        """The algorithm being trained (checked to be on-policy at set-up)."""
+        assert isinstance(self.model, OnPolicyAlgorithm)
+        return self.model
+
+    # --- set-up -------------------------------------------------------------------------
+    def _init_callback(self) -> None:
+        if not isinstance(self.model, OnPolicyAlgorithm):
+            raise UnsupportedAlgorithmError(
+                f"AIRLCallback works with on-policy algorithms (TRPO, PPO, A2C), not "
+                f"{type(self.model).__name__}: its replay buffer holds no rollout to relabel. "
+                "Use sb3_contrib.TRPO or stable_baselines3.PPO."
+            )
+        self.obs_space, self.act_space = self.model.observation_space, self.model.action_space
+        check_supported(self.obs_space, self.act_space)
+        self.demonstrations.validate(self.obs_space, self.act_space)
+        env = self.algo.get_env()
+        assert env is not None, "the model has no environment"
+        self.vec_normalize: VecNormalize | None = unwrap_vec_normalize(env)
+        self.device = self.model.device
+        if self.reward_net is None:
+            pending = self._pending_state
+            self._build(
+                RewardNetConfig.from_dict(pending["config"]) if pending else self._new_config()
+            )
+        assert self.reward_net is not None
+        if (self.reward_net.config.obs_dim, self.reward_net.config.act_dim) != (
+            obs_dim(self.obs_space),
+            action_dim(self.act_space),
+        ):
+            raise ValueError("the checkpoint's reward model was built for other spaces")
+        expert = self.demonstrations.transitions()
+        self.expert: Rollout = {
+            "obs": expert.obs.reshape(len(expert), -1).astype(np.float32),
+            "next_obs": expert.next_obs.reshape(len(expert), -1).astype(np.float32),
+            "terminated": expert.terminated,
+            "g_acts": encode_actions(self.act_space, expert.acts),
+            "pi_acts": expert.acts.reshape(len(expert), -1).astype(np.float32),
+        }
+        if expert.terminated.any():
+            self._warn_horizon()
+        self._allocate()
+
+    def _new_config(self) -> RewardNetConfig:
+        gamma = float(self.algo.gamma if self.gamma is None else self.gamma)
+        return RewardNetConfig(
+            obs_dim(self.obs_space),
+            action_dim(self.act_space),
+            self.state_only,
+            gamma,
+            self.g_hidden,
+            self.h_hidden,
+        )
+
+    def _build(self, config: RewardNetConfig) -> None:
+        mean = std = None
+        if self.normalize_obs:
+            obs = np.concatenate([ep.obs for ep in self.demonstrations.episodes])
+            obs = obs.reshape(len(obs), -1).astype(np.float64)
+            mean, std = obs.mean(0), np.maximum(obs.std(0), 1e-6)
+        with torch.random.fork_rng(devices=[]):
+            if self.seed is not None:
+                torch.manual_seed(self.seed)
+            self.reward_net = RewardNet(config, mean, std)
+        self.reward_net.to(self.device)
+        self.trainer = DiscriminatorTrainer(self.reward_net, lr=self.disc_lr)
+        seed = self.seed if self.seed is not None else int(torch.randint(2**31, ()).item())
+        self.generator.manual_seed(seed)
+        if self._pending_state is not None:
+            self._apply_state(self._pending_state)
+            self._pending_state = None
+
+    def _allocate(self) -> None:
+        n, e = self.algo.n_steps, self.algo.n_envs
+        d = obs_dim(self.obs_space)
+        act_shape = (e,) + tuple(self.act_space.shape or ())
+        self._obs = np.zeros((n, e, d), np.float32)
+        self._next_obs = np.zeros((n, e, d), np.float32)
+        self._terminated = np.zeros((n, e), np.float32)
+        self._acts = np.zeros((n, *act_shape), np.float32)
+        self._env_rewards = np.zeros((n, e), np.float32)
+        self._t = 0
+
+    # --- during the rollout --------------------------------------------------------------
+    def _original_obs(self, obs: np.ndarray) -> np.ndarray:
+        """Observations as the environment emitted them (before VecNormalize)."""
+        raw = obs if self.vec_normalize is None else self.vec_normalize.unnormalize_obs(obs)
+        return np.asarray(raw, np.float32).reshape(len(obs), -1)
+
+    def _on_rollout_start(self) -> None:
+        self._t = 0
+        raw: Any = self.algo._last_obs
+        if self.vec_normalize is not None:
+            raw = self.vec_normalize.get_original_obs()
+        assert isinstance(raw, np.ndarray), "dict observations are not supported"
+        self._current_obs = np.asarray(raw, np.float32).reshape(self.algo.n_envs, -1).copy()
+
+    def _on_step(self) -> bool:
+        t, infos, dones = self._t, self.locals["infos"], self.locals["dones"]
+        if self.vec_normalize is not None:
+            new_obs = np.asarray(self.vec_normalize.get_original_obs(), np.float32)
+        else:
+            new_obs = np.asarray(self.locals["new_obs"], np.float32)
+        new_obs = new_obs.reshape(len(dones), -1)
+        self._obs[t] = self._current_obs
+        self._next_obs[t] = new_obs
+        for i in np.flatnonzero(dones):
+            # s' of the last step is the terminal observation; new_obs already holds the reset.
+            self._next_obs[t, i] = self._original_obs(infos[i]["terminal_observation"][None])[0]
+            if not infos[i].get("TimeLimit.truncated", False):
+                self._terminated[t, i] = 1.0
+                self._warn_horizon()
+            else:
+                self._terminated[t, i] = 0.0
+        self._terminated[t, ~dones] = 0.0
+        self._acts[t] = self.locals["clipped_actions"]
+        # A copy taken before SB3 adds γ·V(terminal obs) to truncated steps, in place.
+        self._env_rewards[t] = self.locals["rewards"]
+        self._current_obs = new_obs
+        self._t += 1
+        return True
+
+    def _warn_horizon(self) -> None:
+        if not self._warned_horizon:
+            warnings.warn(_HORIZON_MSG, VariableHorizonWarning, stacklevel=3)
+            self._warned_horizon = True
+
+    # --- at rollout end --------------------------------------------------------------------
+    def _on_rollout_end(self) -> None:
+        buf = self.algo.rollout_buffer
+        n, e = buf.buffer_size, buf.n_envs
+        if self._t != n:
+            raise RuntimeError(f"AIRLCallback recorded {self._t} steps of a {n}-step rollout")
+        rows = n * e
+        self.replay.add(
+            {
+                "obs": self._obs.reshape(rows, -1).copy(),
+                "next_obs": self._next_obs.reshape(rows, -1).copy(),
+                "terminated": self._terminated.reshape(rows).copy(),
+                "g_acts": encode_actions(self.act_space, self._acts.reshape(rows, -1)),
+                "pi_acts": buf.actions.reshape(rows, -1).astype(np.float32),
+            }
+        )
+        metrics = self.train_discriminator()
+        reward = self.relabel()
+        self.n_rounds += 1
+        for key, value in metrics.items():
+            self.logger.record(f"airl/{key}", value)
+        self.logger.record("airl/reward_mean", float(reward.mean()))
+        self.logger.record("airl/replay_size", len(self.replay))
+
+    def relabel(self) -> np.ndarray:
+        """Replace the buffer's rewards by f − α·log π, keep SB3's bootstrap, redo GAE."""
+        assert self.reward_net is not None
+        buf = self.algo.rollout_buffer
+        last = self.replay.rollouts[-1]
+        with torch.no_grad():
+            f = self.reward_net.f(*self._tensors(last, ("obs", "g_acts", "next_obs", "terminated")))
+        # log π of the sampled action under the current policy, exactly as SB3 stored it.
+        reward = f.cpu().numpy().reshape(buf.rewards.shape) - self.entropy_weight * buf.log_probs
+        bootstrap = buf.rewards - self._env_rewards
+        buf.rewards[:] = reward + bootstrap
+        buf.compute_returns_and_advantage(
+            last_values=self.locals["values"], dones=self.locals["dones"]
+        )
+        return reward
+
+    def _tensors(self, rows: Rollout, keys: Sequence[str]) -> list[torch.Tensor]:
+        return [torch.as_tensor(rows[k], device=self.device) for k in keys]
+
+    def _log_pi(self, rows: Rollout) -> torch.Tensor:
+        """log π(a|s) under the current policy, for expert or replayed samples."""
+        obs = rows["obs"].reshape((-1, *(self.obs_space.shape or ())))
+        if self.vec_normalize is not None:
+            obs = np.asarray(self.vec_normalize.normalize_obs(obs), np.float32)
+        policy = self.algo.policy
+        with torch.no_grad():
+            obs_t = torch.as_tensor(obs, device=self.device)
+            acts = torch.as_tensor(rows["pi_acts"], device=self.device)
+            if self.act_space.shape == ():
+                acts = acts.reshape(-1).long()
+            else:
+                acts = acts.reshape((-1, *(self.act_space.shape or ())))
+            return policy.get_distribution(obs_t).log_prob(acts)
+
+    def _batch(self, rows: Rollout) -> Batch:
+        obs, acts, next_obs, terminated = self._tensors(
+            rows, ("obs", "g_acts", "next_obs", "terminated")
+        )
+        return Batch(obs, acts, next_obs, terminated, self._log_pi(rows))
+
+    def train_discriminator(self) -> dict[str, float]:
+        """``disc_updates`` steps on expert vs replayed policy samples; mean metrics."""
+        assert self.trainer is not None
+        totals: dict[str, float] = {}
+        n_expert = len(self.expert["obs"])
+        for _ in range(self.disc_updates):
+            idx = torch.randint(n_expert, (self.disc_batch_size,), generator=self.generator).numpy()
+            expert = self._batch({k: v[idx] for k, v in self.expert.items()})
+            policy = self._batch(self.replay.sample(self.disc_batch_size, self.generator))
+            for key, value in self.trainer.step(expert, policy).items():
+                totals[key] = totals.get(key, 0.0) + value / self.disc_updates
+        return totals
+
+    # --- saving and resuming ---------------------------------------------------------------
+    def save_reward(self, path: str | os.PathLike[str]) -> Path:
+        """Write the frozen reward (g, h, normalisation, spaces, γ) to a safe reward file."""
+        if self.reward_net is None:
+            raise RuntimeError("no reward yet: call model.learn(..., callback=this) first")
+        extra = {
+            "entropy_weight": self.entropy_weight,
+            "rounds": self.n_rounds,
+            "algorithm": type(self.model).__name__,
+            "env_id": self.demonstrations.metadata.get("env_id"),
+        }
+        return save_reward_file(path, self.reward_net, self.obs_space, self.act_space, extra)
+
+    def state_dict(self) -> dict[str, Any]:
+        """A snapshot of the reward model, optimizer, replay and sampling state.
+
+        Deep-copied: torch's own state dicts share storage with the live tensors, so a later
+        update would otherwise change a snapshot already taken.
+        """
+        assert self.reward_net is not None and self.trainer is not None
+        return copy.deepcopy(
+            {
+                "config": self.reward_net.config.to_dict(),
+                "reward_net": self.reward_net.state_dict(),
+                "optimizer": self.trainer.optimizer.state_dict(),
+                "replay": self.replay.state_dict(),
+                "generator": self.generator.get_state(),
+                "n_rounds": self.n_rounds,
+            }
+        )
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`state_dict`; before ``learn`` it is applied once the model is known."""
+        if self.reward_net is None:
+            self._pending_state = state
+            self.state_only = bool(state["config"]["state_only"])
+            return
+        self._apply_state(state)
+
+    def _apply_state(self, state: dict[str, Any]) -> None:
+        assert self.reward_net is not None and self.trainer is not None
+        self.reward_net.load_state_dict(state["reward_net"])
+        self.trainer.optimizer.load_state_dict(state["optimizer"])
+        self.replay.load_state_dict(state["replay"])
+        self.generator.set_state(state["generator"])
+        self.n_rounds = int(state["n_rounds"])
+
+    def save_checkpoint(self, path: str | os.PathLike[str]) -> Path:
+        """Atomically write :meth:`state_dict` (tensors only; read back with weights_only)."""
+        state = self.state_dict()
+        return atomic_write(path, lambda handle: torch.save(state, handle))
+
+    def load_checkpoint(self, path: str | os.PathLike[str]) -> None:
+        data = io.BytesIO(Path(path).read_bytes())
+        self.load_state_dict(torch.load(data, weights_only=True, map_location="cpu"))

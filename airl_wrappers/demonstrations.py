@@ -1,0 +1,276 @@
+"""Expert demonstrations: episodes of (obs, acts, rewards), their .npz file, and collection."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from airl_wrappers._io import atomic_write_bytes
+from airl_wrappers.errors import DemonstrationsError
+
+FILE_FORMAT = "airl-wrappers-demos"
+FILE_VERSION = 1
+
+
+@dataclass
+class Episode:
+    """One episode: ``obs`` has T+1 rows (the last is the final or terminal observation),
+    ``acts`` T rows of executed actions, ``rewards`` T true rewards when known."""
+
+    obs: np.ndarray
+    acts: np.ndarray
+    rewards: np.ndarray | None = None
+    terminated: bool = False
+    truncated: bool = False
+
+    def __len__(self) -> int:
+        return len(self.acts)
+
+
+@dataclass
+class Transitions:
+    """Demonstrations flattened to (s, a, s', terminated) rows."""
+
+    obs: np.ndarray
+    acts: np.ndarray
+    next_obs: np.ndarray
+    terminated: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.obs)
+
+
+class Demonstrations:
+    """A list of expert :class:`Episode` s, with save/load and validation against spaces."""
+
+    def __init__(self, episodes: Sequence[Episode], metadata: dict[str, Any] | None = None):
+        self.episodes = list(episodes)
+        self.metadata = dict(metadata or {})
+        self.check()
+
+    def __len__(self) -> int:
+        return len(self.episodes)
+
+    @property
+    def n_transitions(self) -> int:
+        return sum(len(ep) for ep in self.episodes)
+
+    def returns(self) -> np.ndarray:
+        """Undiscounted true return of each episode (needs rewards)."""
+        if any(ep.rewards is None for ep in self.episodes):
+            raise DemonstrationsError("these demonstrations hold no rewards, so no returns")
+        return np.array([float(np.sum(ep.rewards)) for ep in self.episodes])  # type: ignore[arg-type]
+
+    def check(self) -> None:
+        """Reject empty, ragged, wrong-length or non-finite data with a clear error."""
+        if not self.episodes:
+            raise DemonstrationsError("no episodes: collect some with collect_demonstrations()")
+        for i, ep in enumerate(self.episodes):
+            where = f"episode {i}"
+            if len(ep.acts) == 0:
+                raise DemonstrationsError(f"{where} is empty (no actions); drop it")
+            if len(ep.obs) != len(ep.acts) + 1:
+                raise DemonstrationsError(
+                    f"{where} has {len(ep.obs)} observations for {len(ep.acts)} actions; "
+                    "it needs one more observation than actions (include the final one)"
+                )
+            if ep.rewards is not None and len(ep.rewards) != len(ep.acts):
+                raise DemonstrationsError(
+                    f"{where} has {len(ep.rewards)} rewards for {len(ep.acts)} actions"
+                )
+            for name in ("obs", "acts", "rewards"):
+                arr = getattr(ep, name)
+                if arr is None:
+                    continue
+                if arr.dtype.kind not in "biuf":
+                    raise DemonstrationsError(f"{where}: {name} has dtype {arr.dtype}, not numeric")
+                if arr.dtype.kind == "f" and not np.all(np.isfinite(arr)):
+                    raise DemonstrationsError(
+                        f"{where}: {name} contains NaN or infinite values; clean or drop it"
+                    )
+            if ep.terminated and ep.truncated:
+                raise DemonstrationsError(f"{where} is marked both terminated and truncated")
+
+    def validate(
+        self, observation_space: spaces.Space[Any], action_space: spaces.Space[Any]
+    ) -> None:
+        """Check every observation and action fits the given spaces."""
+        obs_shape = tuple(observation_space.shape or ())
+        for i, ep in enumerate(self.episodes):
+            if ep.obs.shape[1:] != obs_shape:
+                raise DemonstrationsError(
+                    f"episode {i}: observations have shape {ep.obs.shape[1:]}, but the "
+                    f"environment's observation space is {observation_space}; were these "
+                    "demonstrations recorded on another environment?"
+                )
+            if isinstance(action_space, spaces.Discrete):
+                acts = ep.acts.reshape(-1)
+                if ep.acts.dtype.kind not in "iu" and not np.all(acts == np.round(acts)):
+                    raise DemonstrationsError(
+                        f"episode {i}: discrete actions must be integers, got {ep.acts.dtype}"
+                    )
+                lo, hi = int(action_space.start), int(action_space.start + action_space.n)
+                if len(acts) != len(ep) or acts.min() < lo or acts.max() >= hi:
+                    raise DemonstrationsError(
+                        f"episode {i}: actions do not fit the action space {action_space}"
+                    )
+            elif ep.acts.shape[1:] != tuple(action_space.shape or ()):
+                raise DemonstrationsError(
+                    f"episode {i}: actions have shape {ep.acts.shape[1:]}, but the "
+                    f"environment's action space is {action_space}"
+                )
+
+    def transitions(self) -> Transitions:
+        """(s, a, s', terminated) rows; only the last step of a terminated episode ends."""
+        terminated = []
+        for ep in self.episodes:
+            flags = np.zeros(len(ep), dtype=np.float32)
+            flags[-1] = float(ep.terminated)
+            terminated.append(flags)
+        return Transitions(
+            obs=np.concatenate([ep.obs[:-1] for ep in self.episodes]),
+            acts=np.concatenate([ep.acts for ep in self.episodes]),
+            next_obs=np.concatenate([ep.obs[1:] for ep in self.episodes]),
+            terminated=np.concatenate(terminated),
+        )
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write a compressed .npz (no pickled objects) atomically."""
+        has_rewards = all(ep.rewards is not None for ep in self.episodes)
+        arrays: dict[str, np.ndarray] = {
+            "obs": np.concatenate([ep.obs for ep in self.episodes]),
+            "acts": np.concatenate([ep.acts for ep in self.episodes]),
+            "lengths": np.array([len(ep) for ep in self.episodes], dtype=np.int64),
+            "terminated": np.array([ep.terminated for ep in self.episodes]),
+            "truncated": np.array([ep.truncated for ep in self.episodes]),
+            "metadata": np.array(
+                json.dumps({"format": FILE_FORMAT, "version": FILE_VERSION, **self.metadata})
+            ),
+        }
+        if has_rewards:
+            arrays["rewards"] = np.concatenate([ep.rewards for ep in self.episodes])
+        buffer = io.BytesIO()
+        np.savez_compressed(buffer, **arrays)  # type: ignore[arg-type]
+        return atomic_write_bytes(path, buffer.getvalue())
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Demonstrations:
+        """Read a file written by :meth:`save`; refuses pickled content."""
+        path = Path(path)
+        if not path.is_file():
+            raise DemonstrationsError(f"demonstrations file {path} does not exist")
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {k: data[k] for k in data.files}
+        except Exception as exc:
+            raise DemonstrationsError(
+                f"{path} is not a readable demonstrations .npz ({exc}); "
+                "write it with Demonstrations.save()"
+            ) from None
+        missing = {"obs", "acts", "lengths"} - arrays.keys()
+        if missing:
+            raise DemonstrationsError(
+                f"{path} lacks {sorted(missing)}; is it an imitation or Minari file? "
+                "Read those with airl_wrappers.formats"
+            )
+        meta = json.loads(str(arrays["metadata"])) if "metadata" in arrays else {}
+        meta.pop("format", None)
+        meta.pop("version", None)
+        lengths = arrays["lengths"].astype(np.int64)
+        if (
+            lengths.size == 0
+            or lengths.min() < 1
+            or (len(arrays["acts"]) != lengths.sum() or len(arrays["obs"]) != (lengths + 1).sum())
+        ):
+            raise DemonstrationsError(f"{path}: episode lengths do not match the arrays")
+        n = len(lengths)
+        flags = {
+            k: arrays.get(k, np.zeros(n, bool)).astype(bool) for k in ("terminated", "truncated")
+        }
+        act_starts = np.concatenate([[0], np.cumsum(lengths)])
+        episodes = []
+        for i in range(n):
+            a0, a1 = act_starts[i], act_starts[i + 1]
+            o0 = a0 + i
+            rewards = arrays["rewards"][a0:a1] if "rewards" in arrays else None
+            episodes.append(
+                Episode(
+                    arrays["obs"][o0 : o0 + lengths[i] + 1],
+                    arrays["acts"][a0:a1],
+                    rewards,
+                    bool(flags["terminated"][i]),
+                    bool(flags["truncated"][i]),
+                )
+            )
+        return cls(episodes, meta)
+
+
+class PredictPolicy(Protocol):
+    def predict(self, observation: Any, deterministic: bool = ...) -> tuple[Any, Any]: ...
+
+
+def collect_demonstrations(
+    policy: PredictPolicy | Callable[[np.ndarray], Any],
+    env: gym.Env[Any, Any] | str,
+    n_episodes: int = 50,
+    deterministic: bool = True,
+    seed: int | None = None,
+    progress_bar: bool = False,
+) -> Demonstrations:
+    """Roll out ``policy`` (an SB3 model, anything with ``predict``, or obs -> action) in ``env``.
+
+    The recorded actions are the executed ones: Box actions are clipped to the bounds before
+    stepping, as SB3 does. ``seed`` seeds the first reset and the action space.
+    """
+    from tqdm.auto import tqdm
+
+    if n_episodes < 1:
+        raise DemonstrationsError(f"n_episodes must be at least 1, got {n_episodes}")
+    env = gym.make(env) if isinstance(env, str) else env
+    act_space = env.action_space
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        if hasattr(policy, "predict"):
+            action, _ = policy.predict(obs, deterministic=deterministic)
+        else:
+            action = policy(obs)
+        action = np.asarray(action)
+        if isinstance(act_space, spaces.Box):
+            action = np.clip(action, act_space.low, act_space.high).astype(act_space.dtype)
+        return action
+
+    episodes = []
+    for i in tqdm(range(n_episodes), desc="collecting demonstrations", disable=not progress_bar):
+        obs, _ = env.reset(seed=seed if i == 0 else None)
+        if i == 0 and seed is not None:
+            act_space.seed(seed)
+        all_obs, acts, rews = [obs], [], []
+        terminated = truncated = False
+        while not (terminated or truncated):
+            action = act(obs)
+            obs, reward, terminated, truncated, _ = env.step(action)
+            all_obs.append(obs)
+            acts.append(action)
+            rews.append(float(reward))
+        episodes.append(
+            Episode(
+                np.asarray(all_obs),
+                np.asarray(acts),
+                np.asarray(rews, dtype=np.float64),
+                bool(terminated),
+                bool(truncated and not terminated),
+            )
+        )
+    env_id = env.spec.id if env.spec is not None else None
+    return Demonstrations(
+        episodes, {"env_id": env_id, "deterministic": deterministic, "seed": seed}
+    )

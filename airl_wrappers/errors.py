@@ -1,0 +1,23 @@
+"""Exceptions raised for bad input. Each message names the problem and the fix."""
+
+from __future__ import annotations
+
+
+class AIRLError(Exception):
+    """Base class of every error this package raises on purpose."""
+
+
+class SpaceMismatchError(AIRLError, ValueError):
+    """An environment's spaces differ from the ones a reward or demonstrations expect."""
+
+
+class DemonstrationsError(AIRLError, ValueError):
+    """Demonstrations are empty, malformed or contain non-finite values."""
+
+
+class RewardFileError(AIRLError, ValueError):
+    """A reward file is missing, truncated, tampered with or of an unsupported version."""
+
+
+class UnsupportedAlgorithmError(AIRLError, TypeError):
+    """The SB3 algorithm cannot be used with the AIRL callback."""

@@ -1,0 +1,109 @@
+"""The AIRL reward model of §5: f(s, a, s') = g(s, a) + γ·h(s') − h(s). Plain torch."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+
+@dataclass(frozen=True)
+class RewardNetConfig:
+    """Everything needed to rebuild a :class:`RewardNet` (stored in reward files)."""
+
+    obs_dim: int
+    act_dim: int
+    state_only: bool = True
+    gamma: float = 0.99
+    g_hidden: tuple[int, ...] = ()
+    h_hidden: tuple[int, ...] = (32, 32)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> RewardNetConfig:
+        return cls(
+            obs_dim=int(data["obs_dim"]),
+            act_dim=int(data["act_dim"]),
+            state_only=bool(data["state_only"]),
+            gamma=float(data["gamma"]),
+            g_hidden=tuple(int(x) for x in data["g_hidden"]),
+            h_hidden=tuple(int(x) for x in data["h_hidden"]),
+        )
+
+
+def mlp(in_dim: int, hidden: Sequence[int], out_dim: int = 1) -> nn.Sequential:
+    """ReLU MLP; no hidden layers gives the linear approximator of App. D."""
+    layers: list[nn.Module] = []
+    for width in hidden:
+        layers += [nn.Linear(in_dim, width), nn.ReLU()]
+        in_dim = width
+    layers.append(nn.Linear(in_dim, out_dim))
+    return nn.Sequential(*layers)
+
+
+class RewardNet(nn.Module):
+    """g_θ and h_φ of Eq. (4), with observation normalisation kept inside the model.
+
+    Keeping the normalisation statistics as buffers makes a saved reward independent of any
+    VecNormalize file: it always takes original (unnormalised) observations.
+    """
+
+    obs_mean: torch.Tensor
+    obs_std: torch.Tensor
+
+    def __init__(
+        self,
+        config: RewardNetConfig,
+        obs_mean: np.ndarray | None = None,
+        obs_std: np.ndarray | None = None,
+    ) -> None:
+        super().__init__()
+        self.config = config
+        g_in = config.obs_dim + (0 if config.state_only else config.act_dim)
+        self.g_net = mlp(g_in, config.g_hidden)
+        self.h_net = mlp(config.obs_dim, config.h_hidden)
+        mean = np.zeros(config.obs_dim) if obs_mean is None else obs_mean
+        std = np.ones(config.obs_dim) if obs_std is None else obs_std
+        self.register_buffer("obs_mean", torch.as_tensor(mean, dtype=torch.float32).reshape(-1))
+        self.register_buffer("obs_std", torch.as_tensor(std, dtype=torch.float32).reshape(-1))
+
+    @property
+    def gamma(self) -> float:
+        return self.config.gamma
+
+    def normalize(self, obs: torch.Tensor) -> torch.Tensor:
+        return (obs - self.obs_mean) / self.obs_std
+
+    def g(self, obs: torch.Tensor, acts: torch.Tensor | None = None) -> torch.Tensor:
+        """g_θ(s) or g_θ(s, a): the reward approximator of Eq. (4), shape (N,)."""
+        x = self.normalize(obs)
+        if not self.config.state_only:
+            if acts is None:
+                raise ValueError("this reward is state-action: g(s, a) needs the actions")
+            x = torch.cat([x, acts], dim=-1)
+        return self.g_net(x).squeeze(-1)
+
+    def h(self, obs: torch.Tensor) -> torch.Tensor:
+        """h_φ(s): the shaping potential of Eq. (4), shape (N,)."""
+        return self.h_net(self.normalize(obs)).squeeze(-1)
+
+    def f(
+        self,
+        obs: torch.Tensor,
+        acts: torch.Tensor | None,
+        next_obs: torch.Tensor,
+        terminated: torch.Tensor,
+    ) -> torch.Tensor:
+        """f(s, a, s') = g(s, a) + γ·(1 − terminated)·h(s') − h(s), Eq. (4).
+
+        Only a true termination zeroes h(s'): after a time-limit truncation the episode would
+        have gone on, so s' keeps its potential.
+        """
+        keep = 1.0 - terminated.to(obs.dtype)
+        return self.g(obs, acts) + self.gamma * keep * self.h(next_obs) - self.h(obs)

@@ -1,0 +1,52 @@
+"""LearnedRewardVecEnvWrapper: the learned reward for all envs of an SB3 VecEnv in one pass."""
+
+from __future__ import annotations
+
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
+
+from airl_wrappers.wrappers import RewardSource, check_reward_fits, resolve_reward
+
+
+class LearnedRewardVecEnvWrapper(VecEnvWrapper):
+    """Batched :class:`LearnedRewardWrapper`: rewards g(s_t[, a_t]), env rewards in infos.
+
+    Wrap the raw VecEnv and put any VecNormalize on top: the reward takes original
+    observations.
+    """
+
+    def __init__(self, venv: VecEnv, reward: RewardSource, check_spaces: bool = True) -> None:
+        if isinstance(venv, VecNormalize):
+            raise ValueError(
+                "LearnedRewardVecEnvWrapper got a VecNormalize: the reward needs original "
+                "observations. Wrap the raw VecEnv first, then apply VecNormalize on top."
+            )
+        super().__init__(venv)
+        self.reward = resolve_reward(reward)
+        if check_spaces:
+            check_reward_fits(self.reward, venv.observation_space, venv.action_space)
+        self._obs: np.ndarray | None = None
+        self._actions: np.ndarray | None = None
+
+    def reset(self) -> np.ndarray:
+        obs = self.venv.reset()
+        assert isinstance(obs, np.ndarray), "dict observations are not supported"
+        self._obs = obs
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = actions
+        self.venv.step_async(actions)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, env_rewards, dones, infos = self.venv.step_wait()
+        if self._obs is None:
+            raise RuntimeError("call reset() before step()")
+        acts = None if self.reward.state_only else self._actions
+        rewards = self.reward.g(self._obs, acts).astype(np.float32).reshape(-1)
+        for info, env_reward in zip(infos, env_rewards, strict=True):
+            info["env_reward"] = float(env_reward)
+        # Auto-reset already replaced finished envs' obs with the next episode's first one.
+        self._obs = np.asarray(obs)
+        return obs, rewards, dones, infos

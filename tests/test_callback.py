@@ -1,0 +1,285 @@
+"""AIRLCallback inside real SB3 learn loops: what it records, relabels and recomputes."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from sb3_contrib import TRPO
+from stable_baselines3 import A2C, PPO, SAC
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import VecNormalize
+
+from airl_wrappers import AIRLCallback, Demonstrations, UnsupportedAlgorithmError
+
+
+class Probe(BaseCallback):
+    """Copies the buffer and the AIRL callback's records right after AIRL's rollout end."""
+
+    def __init__(self, airl: AIRLCallback) -> None:
+        super().__init__()
+        self.airl = airl
+        self.snapshots: list[dict[str, Any]] = []
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        buf = self.model.rollout_buffer
+        assert self.airl.reward_net is not None
+        self.snapshots.append(
+            {
+                "rewards": buf.rewards.copy(),
+                "returns": buf.returns.copy(),
+                "advantages": buf.advantages.copy(),
+                "values": buf.values.copy(),
+                "episode_starts": buf.episode_starts.copy(),
+                "log_probs": buf.log_probs.copy(),
+                "actions": buf.actions.copy(),
+                "last_values": self.locals["values"].clone(),
+                "dones": self.locals["dones"].copy(),
+                "obs": self.airl._obs.copy(),
+                "next_obs": self.airl._next_obs.copy(),
+                "terminated": self.airl._terminated.copy(),
+                "env_rewards": self.airl._env_rewards.copy(),
+                "logged": dict(self.model.logger.name_to_value),
+                "net": {k: v.clone() for k, v in self.airl.reward_net.state_dict().items()},
+                # the policy before this rollout's update, which produced the buffer
+                "policy": {k: v.clone() for k, v in self.model.policy.state_dict().items()},
+            }
+        )
+
+
+def learn(model: Any, airl: AIRLCallback, rollouts: int = 1) -> Probe:
+    probe = Probe(airl)
+    model.learn(model.n_steps * model.n_envs * rollouts, callback=CallbackList([airl, probe]))
+    return probe
+
+
+def gae(
+    rewards: np.ndarray,
+    values: np.ndarray,
+    starts: np.ndarray,
+    last_values: np.ndarray,
+    dones: np.ndarray,
+    gamma: float,
+    lam: float,
+) -> np.ndarray:
+    """GAE written out independently of SB3's implementation."""
+    n = len(rewards)
+    adv = np.zeros_like(rewards)
+    running = np.zeros(rewards.shape[1])
+    for t in reversed(range(n)):
+        next_values = last_values if t == n - 1 else values[t + 1]
+        not_done = 1.0 - (dones if t == n - 1 else starts[t + 1])
+        delta = rewards[t] + gamma * next_values * not_done - values[t]
+        running = delta + gamma * lam * not_done * running
+        adv[t] = running
+    return adv
+
+
+def test_relabelled_rewards_and_gae(pendulum_demos: Demonstrations) -> None:
+    # n_envs=2, episodes truncated by a 7-step time limit inside a 16-step rollout.
+    env = make_vec_env("Pendulum-v1", n_envs=2, seed=0, env_kwargs={"max_episode_steps": 7})
+    model = TRPO("MlpPolicy", env, n_steps=16, batch_size=32, gamma=0.9, gae_lambda=0.8, seed=0)
+    airl = AIRLCallback(pendulum_demos, entropy_weight=0.5, seed=0, disc_batch_size=16)
+    snap = learn(model, airl).snapshots[0]
+
+    truncated_steps = np.zeros((16, 2), bool)
+    truncated_steps[[6, 13], :] = True  # steps 7 and 14 of each env end by the time limit
+    np.testing.assert_array_equal(snap["episode_starts"][[7, 14]], 1.0)
+    assert not snap["terminated"].any()
+    # the bootstrap term SB3 added is γ·V(terminal obs), only at truncations
+    net = airl.reward_net
+    assert net is not None
+    net.load_state_dict(snap["net"])
+    model.policy.load_state_dict(snap["policy"])
+    with torch.no_grad():
+        terminal_values = (
+            model.policy.predict_values(torch.as_tensor(snap["next_obs"].reshape(-1, 3)))
+            .numpy()
+            .reshape(16, 2)
+        )
+        f = (
+            net.f(
+                *(torch.as_tensor(snap[k].reshape(32, -1)) for k in ("obs",)),
+                None,
+                torch.as_tensor(snap["next_obs"].reshape(32, -1)),
+                torch.as_tensor(snap["terminated"].reshape(32)),
+            )
+            .numpy()
+            .reshape(16, 2)
+        )
+    bootstrap = np.where(truncated_steps, 0.9 * terminal_values, 0.0)
+    expected = f - 0.5 * snap["log_probs"] + bootstrap
+    np.testing.assert_allclose(snap["rewards"], expected, rtol=1e-5, atol=1e-5)
+    # terminal observations (not the reset ones) serve as s' at the truncated steps
+    np.testing.assert_array_equal(
+        snap["next_obs"][:-1][~truncated_steps[:-1]], snap["obs"][1:][~truncated_steps[:-1]]
+    )
+    assert not np.allclose(snap["next_obs"][6], snap["obs"][7])
+    adv = gae(
+        snap["rewards"],
+        snap["values"],
+        snap["episode_starts"],
+        snap["last_values"].numpy().reshape(-1),
+        snap["dones"],
+        0.9,
+        0.8,
+    )
+    np.testing.assert_allclose(snap["advantages"], adv, rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(snap["returns"], adv + snap["values"], rtol=1e-5, atol=1e-5)
+
+
+def test_terminations_zero_next_potential_and_warn(cartpole_demos: Demonstrations) -> None:
+    env = make_vec_env("CartPole-v1", n_envs=2, seed=1, env_kwargs={"max_episode_steps": 60})
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, n_epochs=1, seed=0)
+    airl = AIRLCallback(cartpole_demos, state_only=False, seed=0, disc_batch_size=16)
+    with pytest.warns(UserWarning, match="live longer"):
+        snap = learn(model, airl).snapshots[0]
+    ends = snap["episode_starts"][1:] == 1.0
+    # every episode end in this rollout is a real termination (a random CartPole falls early)
+    assert ends.any()
+    np.testing.assert_array_equal(snap["terminated"][:-1], ends.astype(np.float32))
+    # g(s, a) of a discrete action is the one-hot row
+    last = airl.replay.rollouts[-1]
+    np.testing.assert_array_equal(last["g_acts"].argmax(1), snap["actions"].reshape(-1))
+
+
+def test_g_sees_clipped_actions_and_log_pi_the_sampled_ones(
+    pendulum_demos: Demonstrations,
+) -> None:
+    env = make_vec_env("Pendulum-v1", n_envs=1, seed=0)
+    # log_std_init=1 makes most sampled actions exceed the bounds [-2, 2]
+    model = TRPO(
+        "MlpPolicy", env, n_steps=64, batch_size=64, seed=0, policy_kwargs={"log_std_init": 1.0}
+    )
+    airl = AIRLCallback(pendulum_demos, state_only=False, seed=0, disc_batch_size=16)
+    snap = learn(model, airl).snapshots[0]
+    sampled = snap["actions"].reshape(-1, 1)
+    last = airl.replay.rollouts[-1]
+    assert (np.abs(sampled) > 2).mean() > 0.2
+    model.policy.load_state_dict(snap["policy"])
+    np.testing.assert_array_equal(last["g_acts"], np.clip(sampled, -2, 2))
+    np.testing.assert_array_equal(last["pi_acts"], sampled)
+    with torch.no_grad():
+        dist = model.policy.get_distribution(torch.as_tensor(snap["obs"].reshape(-1, 3)))
+        log_pi = dist.log_prob(torch.as_tensor(sampled)).numpy()
+    np.testing.assert_allclose(log_pi, snap["log_probs"].reshape(-1), rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(airl._log_pi(last).numpy(), log_pi, rtol=1e-5, atol=1e-5)
+
+
+class RecordObs(gym.Wrapper):  # type: ignore[type-arg]
+    """Keeps every observation the raw env emitted, to compare with what AIRL recorded."""
+
+    seen: list[np.ndarray] = []
+
+    def reset(self, **kwargs: Any) -> Any:
+        obs, info = self.env.reset(**kwargs)
+        RecordObs.seen.append(obs.copy())
+        return obs, info
+
+    def step(self, action: Any) -> Any:
+        out = self.env.step(action)
+        RecordObs.seen.append(out[0].copy())
+        return out
+
+
+def test_vecnormalize_reward_model_sees_original_observations(
+    pendulum_demos: Demonstrations,
+) -> None:
+    RecordObs.seen = []
+    env = VecNormalize(
+        make_vec_env(
+            "Pendulum-v1",
+            n_envs=1,
+            seed=0,
+            wrapper_class=RecordObs,
+            env_kwargs={"max_episode_steps": 10},
+        ),
+        norm_reward=False,
+    )
+    model = PPO("MlpPolicy", env, n_steps=32, batch_size=32, n_epochs=1, seed=0)
+    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16)
+    snap = learn(model, airl).snapshots[0]
+    seen = np.array(RecordObs.seen)  # reset, 10 steps, reset, 10 steps, ...
+    episodes = [seen[i * 11 : (i + 1) * 11] for i in range(4)]
+    obs = np.concatenate([ep[:-1] for ep in episodes])[:32]
+    next_obs = np.concatenate([ep[1:] for ep in episodes])[:32]
+    np.testing.assert_allclose(snap["obs"].reshape(32, 3), obs, rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(snap["next_obs"].reshape(32, 3), next_obs, rtol=1e-5, atol=1e-5)
+    assert np.abs(obs - model.rollout_buffer.observations.reshape(32, 3)).max() > 0.1
+
+
+def test_off_policy_algorithms_are_refused(pendulum_demos: Demonstrations) -> None:
+    model = SAC("MlpPolicy", "Pendulum-v1", learning_starts=10, seed=0)
+    with pytest.raises(UnsupportedAlgorithmError, match="on-policy"):
+        model.learn(20, callback=AIRLCallback(pendulum_demos))
+
+
+@pytest.mark.parametrize("algo", [TRPO, PPO, A2C])
+@pytest.mark.parametrize("env_id", ["Pendulum-v1", "CartPole-v1"])
+def test_end_to_end_logs_are_finite(
+    algo: Any,
+    env_id: str,
+    pendulum_demos: Demonstrations,
+    cartpole_demos: Demonstrations,
+) -> None:
+    demos = pendulum_demos if env_id == "Pendulum-v1" else cartpole_demos
+    env = make_vec_env(env_id, n_envs=2, seed=0)
+    kwargs = {"n_steps": 64} | ({} if algo is A2C else {"batch_size": 64})
+    model = algo("MlpPolicy", env, seed=0, **kwargs)
+    airl = AIRLCallback(demos, seed=0, disc_batch_size=32, replay_iterations=2)
+    with pytest.warns() if env_id == "CartPole-v1" else _nullcontext():
+        probe = learn(model, airl, rollouts=3)
+    logged = probe.snapshots[-1]["logged"]
+    assert len(airl.replay.rollouts) == 2 and airl.n_rounds == 3
+    for key in ("airl/disc_loss", "airl/expert_acc", "airl/policy_acc", "airl/reward_mean"):
+        assert key in logged and np.isfinite(logged[key]), key
+
+
+class _nullcontext:
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, *args: object) -> None:
+        return None
+
+
+def test_resumed_discriminator_matches_uninterrupted(pendulum_demos: Demonstrations) -> None:
+    env = make_vec_env("Pendulum-v1", n_envs=1, seed=0)
+    model = TRPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0)
+    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16)
+    learn(model, airl, rollouts=2)
+    state = airl.state_dict()
+
+    resumed = AIRLCallback(pendulum_demos, seed=123, disc_batch_size=16)  # seed is restored
+    resumed.load_state_dict(state)
+    resumed.init_callback(model)
+    for cb in (airl, resumed):
+        cb.train_discriminator()
+    assert airl.reward_net is not None and resumed.reward_net is not None
+    for (name, a), b in zip(
+        airl.reward_net.state_dict().items(), resumed.reward_net.state_dict().values(), strict=True
+    ):
+        assert torch.equal(a, b), name
+    assert resumed.n_rounds == 2
+
+
+def test_checkpoint_file_round_trip(pendulum_demos: Demonstrations, tmp_path: Any) -> None:
+    env = make_vec_env("Pendulum-v1", n_envs=1, seed=0)
+    model = TRPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0)
+    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16)
+    learn(model, airl)
+    path = airl.save_checkpoint(tmp_path / "airl.ckpt")
+    other = AIRLCallback(pendulum_demos)
+    other.load_checkpoint(path)
+    other.init_callback(model)
+    assert other.reward_net is not None and airl.reward_net is not None
+    for a, b in zip(airl.reward_net.parameters(), other.reward_net.parameters(), strict=True):
+        assert torch.equal(a, b)
+    assert len(other.replay) == len(airl.replay) == 64

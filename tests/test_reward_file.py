@@ -1,0 +1,112 @@
+"""Reward files: bit-identical round trips, and one clear error for every bad file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from gymnasium import spaces
+
+from airl_wrappers import RewardFileError, load_reward
+from airl_wrappers import reward_file as rf
+from airl_wrappers.reward_net import RewardNet, RewardNetConfig
+
+OBS = spaces.Box(-np.inf, np.inf, (3,), np.float32)
+ACT = spaces.Box(-2.0, 2.0, (1,), np.float32)
+
+
+def make_net(state_only: bool = True) -> RewardNet:
+    torch.manual_seed(1)
+    cfg = RewardNetConfig(obs_dim=3, act_dim=1, state_only=state_only, gamma=0.95, g_hidden=(8,))
+    return RewardNet(cfg, obs_mean=np.array([0.1, 0.2, 0.3]), obs_std=np.array([1.0, 2.0, 3.0]))
+
+
+@pytest.fixture
+def saved(tmp_path: Path) -> tuple[Path, RewardNet]:
+    net = make_net(state_only=False)
+    return rf.save_reward_file(tmp_path / "r.airl", net, OBS, ACT, {"note": "x"}), net
+
+
+def test_round_trip_is_bit_identical(saved: tuple[Path, RewardNet]) -> None:
+    path, net = saved
+    reward = load_reward(path)
+    obs = np.random.default_rng(0).normal(size=(50, 3)).astype(np.float32)
+    acts = np.random.default_rng(1).uniform(-2, 2, size=(50, 1)).astype(np.float32)
+    with torch.no_grad():
+        expected = net.g(torch.from_numpy(obs), torch.from_numpy(acts)).numpy()
+    np.testing.assert_array_equal(reward(obs, acts, obs), expected)
+    assert reward.gamma == 0.95 and not reward.state_only
+    assert reward.observation_space == OBS and reward.action_space == ACT
+    assert reward.metadata["extra"] == {"note": "x"}
+    # single observations give a scalar
+    assert np.asarray(reward(obs[0], acts[0])).shape == ()
+
+
+def test_saving_twice_gives_identical_bytes(tmp_path: Path) -> None:
+    a = rf.save_reward_file(tmp_path / "a", make_net(), OBS, ACT).read_bytes()
+    b = rf.save_reward_file(tmp_path / "b", make_net(), OBS, ACT).read_bytes()
+    assert a == b
+
+
+@pytest.mark.parametrize("where", ["start", "header", "middle", "end"])
+def test_any_changed_byte_is_caught(saved: tuple[Path, RewardNet], where: str) -> None:
+    path, _ = saved
+    blob = bytearray(path.read_bytes())
+    header_end = 8 + int.from_bytes(blob[:8], "little")
+    at = {
+        "start": 9,
+        "header": header_end - 3,
+        "middle": (header_end + len(blob)) // 2,
+        "end": len(blob) - 1,
+    }[where]
+    blob[at] ^= 0x01
+    path.write_bytes(bytes(blob))
+    with pytest.raises(RewardFileError, match=r"checksum mismatch|not an airl-wrappers"):
+        load_reward(path)
+
+
+def test_padding_whitespace_change_is_caught(saved: tuple[Path, RewardNet]) -> None:
+    # A change JSON would still parse (a space turned into a tab) must not slip through.
+    path, _ = saved
+    blob = bytearray(path.read_bytes())
+    at = blob.index(b", ") + 1 if b", " in blob else blob.index(b"{") + 1
+    blob.insert(at, ord(" "))
+    blob[:8] = (int.from_bytes(blob[:8], "little") + 1).to_bytes(8, "little")
+    path.write_bytes(bytes(blob))
+    with pytest.raises(RewardFileError, match="checksum mismatch"):
+        load_reward(path)
+
+
+@pytest.mark.parametrize("keep", [0, 5, 100, -1])
+def test_truncated_file_gives_clear_error(saved: tuple[Path, RewardNet], keep: int) -> None:
+    path, _ = saved
+    blob = path.read_bytes()
+    path.write_bytes(blob[:keep])
+    with pytest.raises(RewardFileError, match="truncated|checksum mismatch"):
+        load_reward(path)
+
+
+def test_other_files_are_refused(tmp_path: Path) -> None:
+    npz = tmp_path / "demos.npz"
+    np.savez(npz, obs=np.zeros(3))
+    with pytest.raises(RewardFileError, match="not an airl-wrappers reward file|truncated"):
+        load_reward(npz)
+    with pytest.raises(RewardFileError, match="no such file"):
+        load_reward(tmp_path / "missing.airl")
+
+
+def test_other_format_version_names_both_versions(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(rf, "FORMAT_VERSION", 7)
+    path = rf.save_reward_file(tmp_path / "v7.airl", make_net(), OBS, ACT)
+    monkeypatch.setattr(rf, "FORMAT_VERSION", 1)
+    with pytest.raises(RewardFileError, match="format version 7.*reads format version 1"):
+        load_reward(path)
+
+
+def test_no_temporary_files_left_behind(tmp_path: Path) -> None:
+    rf.save_reward_file(tmp_path / "r.airl", make_net(), OBS, ACT)
+    assert [p.name for p in tmp_path.iterdir()] == ["r.airl"]

@@ -1,0 +1,78 @@
+"""f(s, a, s') = g + γ·(1 − terminated)·h(s') − h(s), checked against numbers done by hand."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from airl_wrappers.reward_net import RewardNet, RewardNetConfig
+
+
+def set_linear(layer: torch.nn.Module, weight: list[float], bias: float) -> None:
+    assert isinstance(layer, torch.nn.Linear)
+    with torch.no_grad():
+        layer.weight.copy_(torch.tensor([weight]))
+        layer.bias.fill_(bias)
+
+
+@pytest.fixture
+def linear_net() -> RewardNet:
+    # g(s) = s·[1, 2] + 0.5 and h(s) = s·[-1, 1] + 0.25, γ = 0.9, no normalisation.
+    net = RewardNet(RewardNetConfig(obs_dim=2, act_dim=3, gamma=0.9, g_hidden=(), h_hidden=()))
+    set_linear(net.g_net[0], [1.0, 2.0], 0.5)
+    set_linear(net.h_net[0], [-1.0, 1.0], 0.25)
+    return net
+
+
+S = torch.tensor([[1.0, 0.0]])
+S_NEXT = torch.tensor([[0.0, 1.0]])
+
+
+def test_g_and_h_by_hand(linear_net: RewardNet) -> None:
+    assert linear_net.g(S).item() == pytest.approx(1.5)
+    assert linear_net.h(S).item() == pytest.approx(-0.75)
+    assert linear_net.h(S_NEXT).item() == pytest.approx(1.25)
+
+
+def test_f_not_terminated_keeps_next_potential(linear_net: RewardNet) -> None:
+    # 1.5 + 0.9 * 1.25 - (-0.75) = 3.375; a time-limit truncation is "not terminated".
+    f = linear_net.f(S, None, S_NEXT, torch.tensor([0.0]))
+    assert f.item() == pytest.approx(3.375)
+
+
+def test_f_terminated_zeroes_next_potential(linear_net: RewardNet) -> None:
+    # 1.5 + 0 - (-0.75) = 2.25
+    f = linear_net.f(S, None, S_NEXT, torch.tensor([1.0]))
+    assert f.item() == pytest.approx(2.25)
+
+
+def test_f_batch_mixes_terminated_and_not(linear_net: RewardNet) -> None:
+    f = linear_net.f(S.repeat(2, 1), None, S_NEXT.repeat(2, 1), torch.tensor([0.0, 1.0]))
+    np.testing.assert_allclose(f.detach().numpy(), [3.375, 2.25], rtol=1e-6)
+
+
+def test_normalisation_lives_inside_the_model() -> None:
+    cfg = RewardNetConfig(obs_dim=2, act_dim=1, g_hidden=(), h_hidden=())
+    net = RewardNet(cfg, obs_mean=np.array([1.0, 1.0]), obs_std=np.array([2.0, 4.0]))
+    set_linear(net.g_net[0], [1.0, 2.0], 0.0)
+    # s = (3, 5) -> ((3-1)/2, (5-1)/4) = (1, 1) -> g = 1 + 2 = 3
+    assert net.g(torch.tensor([[3.0, 5.0]])).item() == pytest.approx(3.0)
+
+
+def test_state_action_g_uses_the_action() -> None:
+    cfg = RewardNetConfig(obs_dim=1, act_dim=2, state_only=False, g_hidden=(), h_hidden=())
+    net = RewardNet(cfg)
+    set_linear(net.g_net[0], [1.0, 10.0, -10.0], 0.0)
+    obs = torch.tensor([[2.0], [2.0]])
+    acts = torch.tensor([[1.0, 0.0], [0.0, 1.0]])  # one-hot of actions 0 and 1
+    np.testing.assert_allclose(net.g(obs, acts).detach().numpy(), [12.0, -8.0])
+    with pytest.raises(ValueError, match="needs the actions"):
+        net.g(obs)
+
+
+def test_default_architecture_is_linear_g_and_two_layer_h() -> None:
+    net = RewardNet(RewardNetConfig(obs_dim=5, act_dim=2))
+    assert [type(m).__name__ for m in net.g_net] == ["Linear"]
+    widths = [m.out_features for m in net.h_net if isinstance(m, torch.nn.Linear)]
+    assert widths == [32, 32, 1]

@@ -1,0 +1,125 @@
+"""LearnedRewardWrapper and its VecEnv twin: g of the state acted in, env reward in info."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from gymnasium.utils.env_checker import check_env
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+from airl_wrappers import (
+    LearnedRewardVecEnvWrapper,
+    LearnedRewardWrapper,
+    SpaceMismatchError,
+    load_reward,
+)
+from airl_wrappers.reward_file import save_reward_file
+from airl_wrappers.reward_net import RewardNet, RewardNetConfig
+
+
+def reward_file(path: Path, env_id: str, state_only: bool = True) -> Path:
+    env = gym.make(env_id)
+    torch.manual_seed(0)
+    obs_dim = int(np.prod(env.observation_space.shape))
+    act_dim = int(getattr(env.action_space, "n", 0) or np.prod(env.action_space.shape))
+    net = RewardNet(RewardNetConfig(obs_dim, act_dim, state_only=state_only))
+    return save_reward_file(path, net, env.observation_space, env.action_space)
+
+
+@pytest.fixture(scope="module")
+def pendulum_reward(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return reward_file(tmp_path_factory.mktemp("r") / "pendulum.airl", "Pendulum-v1")
+
+
+def test_reward_is_g_of_the_state_acted_in(pendulum_reward: Path) -> None:
+    env = LearnedRewardWrapper(gym.make("Pendulum-v1"), pendulum_reward)
+    reward = load_reward(pendulum_reward)
+    raw = gym.make("Pendulum-v1")
+    obs, _ = env.reset(seed=4)
+    raw_obs, _ = raw.reset(seed=4)
+    for _ in range(5):
+        action = np.array([0.7], np.float32)
+        new_obs, r, terminated, truncated, info = env.step(action)
+        _, raw_r, _, _, _ = raw.step(action)
+        assert r == pytest.approx(float(reward.g(obs)))
+        assert info["env_reward"] == pytest.approx(raw_r)
+        obs = new_obs
+
+
+def test_state_action_reward_sees_the_action(tmp_path: Path) -> None:
+    path = reward_file(tmp_path / "cp.airl", "CartPole-v1", state_only=False)
+    env = LearnedRewardWrapper(gym.make("CartPole-v1"), path)
+    reward = load_reward(path)
+    obs, _ = env.reset(seed=0)
+    _, r, *_ = env.step(1)
+    assert r == pytest.approx(float(reward.g(obs, np.array(1))))
+    assert reward.g(obs, np.array(0)) != reward.g(obs, np.array(1))
+
+
+def test_space_mismatch_is_a_clear_error(pendulum_reward: Path) -> None:
+    with pytest.raises(SpaceMismatchError, match="observation space differs.*shape"):
+        LearnedRewardWrapper(gym.make("CartPole-v1"), pendulum_reward)
+    with pytest.raises(SpaceMismatchError, match="action space differs"):
+        LearnedRewardWrapper(
+            gym.wrappers.RescaleAction(gym.make("Pendulum-v1"), -1.0, 1.0), pendulum_reward
+        )
+
+
+def test_passes_check_env_and_works_in_make_vec_env(pendulum_reward: Path) -> None:
+    check_env(
+        LearnedRewardWrapper(gym.make("Pendulum-v1"), pendulum_reward), skip_render_check=True
+    )
+    venv = make_vec_env(
+        "Pendulum-v1",
+        n_envs=2,
+        seed=0,
+        wrapper_class=LearnedRewardWrapper,
+        wrapper_kwargs={"reward": str(pendulum_reward)},
+    )
+    venv.reset()
+    _, rewards, _, infos = venv.step(np.zeros((2, 1), np.float32))
+    assert rewards.shape == (2,) and all("env_reward" in i for i in infos)
+
+
+def test_vec_wrapper_matches_per_env_wrapper(pendulum_reward: Path) -> None:
+    def fns(wrapped: bool) -> list:  # type: ignore[type-arg]
+        def make(i: int):  # type: ignore[no-untyped-def]
+            def thunk() -> gym.Env:  # type: ignore[type-arg]
+                env = gym.make("Pendulum-v1", max_episode_steps=7)
+                return LearnedRewardWrapper(env, pendulum_reward) if wrapped else env
+
+            return thunk
+
+        return [make(i) for i in range(3)]
+
+    single = DummyVecEnv(fns(True))
+    batched = LearnedRewardVecEnvWrapper(DummyVecEnv(fns(False)), pendulum_reward)
+    single.seed(5)
+    batched.seed(5)
+    single.reset()
+    batched.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(12):  # crosses an auto-reset at step 7
+        action = rng.uniform(-2, 2, size=(3, 1)).astype(np.float32)
+        _, r1, d1, i1 = single.step(action)
+        _, r2, d2, i2 = batched.step(action)
+        np.testing.assert_allclose(r1, r2, rtol=1e-6)
+        np.testing.assert_array_equal(d1, d2)
+        assert [i["env_reward"] for i in i1] == pytest.approx([i["env_reward"] for i in i2])
+
+
+def test_vec_wrapper_refuses_vecnormalize(pendulum_reward: Path) -> None:
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make("Pendulum-v1")]))
+    with pytest.raises(ValueError, match="original observations"):
+        LearnedRewardVecEnvWrapper(venv, pendulum_reward)
+
+
+def test_step_before_reset_is_refused(pendulum_reward: Path) -> None:
+    env = LearnedRewardWrapper(gym.make("Pendulum-v1"), pendulum_reward)
+    with pytest.raises(gym.error.ResetNeeded):
+        env.step(np.zeros(1, np.float32))
