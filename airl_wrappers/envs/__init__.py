@@ -1,0 +1,56 @@
+"""Transfer environments of the AIRL paper, registered under the ``airl_wrappers`` namespace.
+
+Importing this package registers them (entry points are strings, so MuJoCo is only imported
+when an env is made)::
+
+    import gymnasium as gym
+    import airl_wrappers.envs  # noqa: F401
+
+    env = gym.make("airl_wrappers/PointMazeTrain-v0")
+
+or, without the import, ``gym.make("airl_wrappers.envs:airl_wrappers/PointMazeTrain-v0")``.
+
+========================================  ===========  =======================================
+id                                        horizon      what
+========================================  ===========  =======================================
+``airl_wrappers/PointMazeTrain-v0``       100          maze, way round the barrier on the left
+``airl_wrappers/PointMazeTest-v0``        100          maze, way round the barrier on the right
+``airl_wrappers/Ant-v0``                  500          Gymnasium Ant-v5, AIRL reward settings
+``airl_wrappers/DisabledAnt-v0``          500          same, two legs shrunk and disabled
+========================================  ===========  =======================================
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from gymnasium.envs.registration import register, registry
+
+_SPECS: dict[str, tuple[str, int, dict[str, Any]]] = {
+    "airl_wrappers/PointMazeTrain-v0": (
+        "airl_wrappers.envs.point_maze:PointMazeEnv",
+        100,
+        {"variant": "train"},
+    ),
+    "airl_wrappers/PointMazeTest-v0": (
+        "airl_wrappers.envs.point_maze:PointMazeEnv",
+        100,
+        {"variant": "test"},
+    ),
+    "airl_wrappers/Ant-v0": ("airl_wrappers.envs.ant:AirlAntEnv", 500, {}),
+    "airl_wrappers/DisabledAnt-v0": ("airl_wrappers.envs.ant:DisabledAntEnv", 500, {}),
+}
+
+ENV_IDS: tuple[str, ...] = tuple(_SPECS)
+
+
+def register_envs() -> None:
+    """Register the envs with Gymnasium; ids already registered are left as they are."""
+    for env_id, (entry_point, horizon, kwargs) in _SPECS.items():
+        if env_id not in registry:
+            register(id=env_id, entry_point=entry_point, max_episode_steps=horizon, kwargs=kwargs)
+
+
+register_envs()
+
+__all__ = ["ENV_IDS", "register_envs"]
