@@ -14,7 +14,7 @@ import os
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import torch
@@ -51,6 +51,10 @@ class AIRLCallback(BaseCallback):
         state_only: g(s) (disentangled, transferable) rather than g(s, a).
         replay_iterations: how many recent rollouts serve as negatives (App. D: 20).
         entropy_weight: α in the policy reward f − α·log π; 1 gives log D − log(1 − D).
+        policy_reward: ``"f"`` trains the policy on f − α·log π (Alg. 1). ``"g"`` trains it on
+            g − α·log π, as the authors' released code does by default: f − g is shaping by the
+            potential h with the policy's own γ, so both have the same optimal policy, but with
+            "g" the critic need not track h, which the discriminator changes every rollout.
         gamma: discount of the shaping term; defaults to the algorithm's gamma.
         g_hidden: hidden widths of g; empty gives the linear g of App. D.
         h_hidden: hidden widths of h (App. D: two layers of 32 ReLU units).
@@ -68,13 +72,14 @@ class AIRLCallback(BaseCallback):
         state_only: bool = True,
         replay_iterations: int = 20,
         entropy_weight: float = 1.0,
+        policy_reward: Literal["f", "g"] = "f",
         gamma: float | None = None,
         g_hidden: Sequence[int] = (),
         h_hidden: Sequence[int] = (32, 32),
         normalize_obs: bool = True,
-        disc_updates: int = 16,
+        disc_updates: int = 32,
         disc_batch_size: int = 256,
-        disc_lr: float = 3e-4,
+        disc_lr: float = 1e-3,
         seed: int | None = None,
         verbose: int = 0,
     ) -> None:
@@ -84,6 +89,9 @@ class AIRLCallback(BaseCallback):
         self.demonstrations = demonstrations
         self.state_only = state_only
         self.entropy_weight = float(entropy_weight)
+        if policy_reward not in ("f", "g"):
+            raise ValueError(f'policy_reward must be "f" or "g", got {policy_reward!r}')
+        self.policy_reward = policy_reward
         self.gamma = gamma
         self.g_hidden = tuple(g_hidden)
         self.h_hidden = tuple(h_hidden)
@@ -253,14 +261,21 @@ class AIRLCallback(BaseCallback):
         self.logger.record("airl/replay_size", len(self.replay))
 
     def relabel(self) -> np.ndarray:
-        """Replace the buffer's rewards by f − α·log π, keep SB3's bootstrap, redo GAE."""
+        """Replace the buffer's rewards by f − α·log π (or g − α·log π), keep SB3's bootstrap,
+        and recompute returns and advantages."""
         assert self.reward_net is not None
         buf = self.algo.rollout_buffer
-        last = self.replay.rollouts[-1]
+        obs, acts, next_obs, terminated = self._tensors(
+            self.replay.rollouts[-1], ("obs", "g_acts", "next_obs", "terminated")
+        )
         with torch.no_grad():
-            f = self.reward_net.f(*self._tensors(last, ("obs", "g_acts", "next_obs", "terminated")))
+            if self.policy_reward == "f":
+                learned = self.reward_net.f(obs, acts, next_obs, terminated)
+            else:
+                learned = self.reward_net.g(obs, acts)
         # log π of the sampled action under the current policy, exactly as SB3 stored it.
-        reward = f.cpu().numpy().reshape(buf.rewards.shape) - self.entropy_weight * buf.log_probs
+        learned_np = learned.cpu().numpy().reshape(buf.rewards.shape)
+        reward = learned_np - self.entropy_weight * buf.log_probs
         bootstrap = buf.rewards - self._env_rewards
         buf.rewards[:] = reward + bootstrap
         buf.compute_returns_and_advantage(
@@ -312,6 +327,7 @@ class AIRLCallback(BaseCallback):
             raise RuntimeError("no reward yet: call model.learn(..., callback=this) first")
         extra = {
             "entropy_weight": self.entropy_weight,
+            "policy_reward": self.policy_reward,
             "rounds": self.n_rounds,
             "algorithm": type(self.model).__name__,
             "env_id": self.demonstrations.metadata.get("env_id"),

@@ -82,11 +82,18 @@ def gae(
     return adv
 
 
-def test_relabelled_rewards_and_gae(pendulum_demos: Demonstrations) -> None:
+@pytest.mark.parametrize("policy_reward", ["f", "g"])
+def test_relabelled_rewards_and_gae(pendulum_demos: Demonstrations, policy_reward: str) -> None:
     # n_envs=2, episodes truncated by a 7-step time limit inside a 16-step rollout.
     env = make_vec_env("Pendulum-v1", n_envs=2, seed=0, env_kwargs={"max_episode_steps": 7})
     model = TRPO("MlpPolicy", env, n_steps=16, batch_size=32, gamma=0.9, gae_lambda=0.8, seed=0)
-    airl = AIRLCallback(pendulum_demos, entropy_weight=0.5, seed=0, disc_batch_size=16)
+    airl = AIRLCallback(
+        pendulum_demos,
+        entropy_weight=0.5,
+        seed=0,
+        disc_batch_size=16,
+        policy_reward=policy_reward,  # type: ignore[arg-type]
+    )
     snap = learn(model, airl).snapshots[0]
 
     truncated_steps = np.zeros((16, 2), bool)
@@ -104,18 +111,13 @@ def test_relabelled_rewards_and_gae(pendulum_demos: Demonstrations) -> None:
             .numpy()
             .reshape(16, 2)
         )
-        f = (
-            net.f(
-                *(torch.as_tensor(snap[k].reshape(32, -1)) for k in ("obs",)),
-                None,
-                torch.as_tensor(snap["next_obs"].reshape(32, -1)),
-                torch.as_tensor(snap["terminated"].reshape(32)),
-            )
-            .numpy()
-            .reshape(16, 2)
-        )
+        obs, next_obs = (torch.as_tensor(snap[k].reshape(32, -1)) for k in ("obs", "next_obs"))
+        terminated = torch.as_tensor(snap["terminated"].reshape(32))
+        f = net.f(obs, None, next_obs, terminated).numpy().reshape(16, 2)
+        g = net.g(obs).numpy().reshape(16, 2)
     bootstrap = np.where(truncated_steps, 0.9 * terminal_values, 0.0)
-    expected = f - 0.5 * snap["log_probs"] + bootstrap
+    learned = f if policy_reward == "f" else g
+    expected = learned - 0.5 * snap["log_probs"] + bootstrap
     np.testing.assert_allclose(snap["rewards"], expected, rtol=1e-5, atol=1e-5)
     # terminal observations (not the reset ones) serve as s' at the truncated steps
     np.testing.assert_array_equal(
@@ -213,6 +215,11 @@ def test_vecnormalize_reward_model_sees_original_observations(
     np.testing.assert_allclose(snap["obs"].reshape(32, 3), obs, rtol=1e-5, atol=1e-5)
     np.testing.assert_allclose(snap["next_obs"].reshape(32, 3), next_obs, rtol=1e-5, atol=1e-5)
     assert np.abs(obs - model.rollout_buffer.observations.reshape(32, 3)).max() > 0.1
+
+
+def test_bad_policy_reward_is_refused(pendulum_demos: Demonstrations) -> None:
+    with pytest.raises(ValueError, match='"f" or "g"'):
+        AIRLCallback(pendulum_demos, policy_reward="h")  # type: ignore[arg-type]
 
 
 def test_off_policy_algorithms_are_refused(pendulum_demos: Demonstrations) -> None:
