@@ -18,6 +18,7 @@ from airl_wrappers.errors import (
     SpaceMismatchError,
     UnsupportedAlgorithmError,
 )
+from airl_wrappers.formats import load_demonstrations
 from airl_wrappers.reward_file import LearnedReward, load_reward
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
 from airl_wrappers.vec_wrapper import LearnedRewardVecEnvWrapper
@@ -43,5 +44,6 @@ __all__ = [
     "VariableHorizonWarning",
     "__version__",
     "collect_demonstrations",
+    "load_demonstrations",
     "load_reward",
 ]

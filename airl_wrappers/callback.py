@@ -26,6 +26,7 @@ from airl_wrappers._io import atomic_write
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
 from airl_wrappers.errors import UnsupportedAlgorithmError
+from airl_wrappers.formats import load_demonstrations
 from airl_wrappers.replay import Rollout, RolloutReplay
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
@@ -47,7 +48,8 @@ class AIRLCallback(BaseCallback):
     """Learn an AIRL reward while an SB3 on-policy algorithm (TRPO, PPO, A2C) trains on it.
 
     Args:
-        demonstrations: expert :class:`Demonstrations` or the path of a saved file.
+        demonstrations: expert :class:`Demonstrations`, or a path: our ``.npz``, imitation's
+            saved trajectories or a Minari dataset (see :func:`load_demonstrations`).
         state_only: g(s) (disentangled, transferable) rather than g(s, a).
         replay_iterations: how many recent rollouts serve as negatives (App. D: 20).
         entropy_weight: α in the policy reward f − α·log π; 1 gives log D − log(1 − D).
@@ -62,6 +64,7 @@ class AIRLCallback(BaseCallback):
         disc_updates: discriminator gradient steps per rollout.
         disc_batch_size: expert samples and policy samples per step (each).
         disc_lr: Adam learning rate of the discriminator.
+        disc_weight_decay: L2 penalty on g and h, for smoother rewards far from the data.
         seed: seeds the reward model's initialisation and minibatch sampling.
     """
 
@@ -80,12 +83,13 @@ class AIRLCallback(BaseCallback):
         disc_updates: int = 32,
         disc_batch_size: int = 256,
         disc_lr: float = 1e-3,
+        disc_weight_decay: float = 0.0,
         seed: int | None = None,
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose)
         if not isinstance(demonstrations, Demonstrations):
-            demonstrations = Demonstrations.load(demonstrations)
+            demonstrations = load_demonstrations(demonstrations)
         self.demonstrations = demonstrations
         self.state_only = state_only
         self.entropy_weight = float(entropy_weight)
@@ -99,6 +103,7 @@ class AIRLCallback(BaseCallback):
         self.disc_updates = disc_updates
         self.disc_batch_size = disc_batch_size
         self.disc_lr = disc_lr
+        self.disc_weight_decay = disc_weight_decay
         self.seed = seed
         self.replay = RolloutReplay(replay_iterations)
         self.reward_net: RewardNet | None = None
@@ -174,7 +179,9 @@ class AIRLCallback(BaseCallback):
                 torch.manual_seed(self.seed)
             self.reward_net = RewardNet(config, mean, std)
         self.reward_net.to(self.device)
-        self.trainer = DiscriminatorTrainer(self.reward_net, lr=self.disc_lr)
+        self.trainer = DiscriminatorTrainer(
+            self.reward_net, lr=self.disc_lr, weight_decay=self.disc_weight_decay
+        )
         seed = self.seed if self.seed is not None else int(torch.randint(2**31, ()).item())
         self.generator.manual_seed(seed)
         if self._pending_state is not None:

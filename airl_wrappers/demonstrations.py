@@ -180,7 +180,7 @@ class Demonstrations:
         if missing:
             raise DemonstrationsError(
                 f"{path} lacks {sorted(missing)}; is it an imitation or Minari file? "
-                "Read those with airl_wrappers.formats"
+                "Read those with airl_wrappers.load_demonstrations()"
             )
         meta = json.loads(str(arrays["metadata"])) if "metadata" in arrays else {}
         meta.pop("format", None)

@@ -290,3 +290,12 @@ def test_checkpoint_file_round_trip(pendulum_demos: Demonstrations, tmp_path: An
     for a, b in zip(airl.reward_net.parameters(), other.reward_net.parameters(), strict=True):
         assert torch.equal(a, b)
     assert len(other.replay) == len(airl.replay) == 64
+
+
+def test_discriminator_options_reach_the_optimizer(pendulum_demos: Demonstrations) -> None:
+    model = TRPO("MlpPolicy", make_vec_env("Pendulum-v1", n_envs=1, seed=0), n_steps=64, seed=0)
+    airl = AIRLCallback(pendulum_demos, disc_lr=5e-4, disc_weight_decay=0.01)
+    airl.init_callback(model)
+    assert airl.trainer is not None
+    group = airl.trainer.optimizer.param_groups[0]
+    assert (group["lr"], group["weight_decay"]) == (5e-4, 0.01)

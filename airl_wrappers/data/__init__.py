@@ -1,0 +1,35 @@
+"""Expert demonstrations shipped with the package, made by ``benchmarks/train_experts.py``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+DEMOS_DIR = Path(__file__).parent / "demos"
+MANIFEST = DEMOS_DIR / "manifest.json"
+
+
+def demo_file_name(env_id: str) -> str:
+    """File name of an env's demonstrations: ``ns/X-v0`` -> ``ns__X-v0.npz``."""
+    return env_id.replace("/", "__") + ".npz"
+
+
+def manifest() -> dict[str, Any]:
+    """Per env: expert algorithm, steps, seed, versions, demo and random-policy returns."""
+    if not MANIFEST.is_file():
+        return {}
+    data: dict[str, Any] = json.loads(MANIFEST.read_text())
+    return data
+
+
+def demos_path(env_id: str) -> Path:
+    """Path of the shipped demonstrations for ``env_id``; a clear error lists what exists."""
+    path = DEMOS_DIR / demo_file_name(env_id)
+    if not path.is_file():
+        shipped = sorted(manifest()) or ["none"]
+        raise FileNotFoundError(
+            f"no shipped demonstrations for {env_id!r}; shipped: {', '.join(shipped)}. "
+            f"Make them with: python -m benchmarks.train_experts --env {env_id}"
+        )
+    return path

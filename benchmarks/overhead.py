@@ -1,0 +1,100 @@
+"""Throughput of plain TRPO vs TRPO + AIRLCallback, measured side by side in one run.
+
+    python -m benchmarks.overhead --env HalfCheetah-v5 Pendulum-v1 --steps 20480 --repeats 3
+
+Each repeat runs both variants with the same seed and budget, alternating which goes first, and
+the script prints env-steps/s (median over repeats) and the ratio AIRL / plain. Demonstrations
+come from a random policy: the callback's cost does not depend on how good they are.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from importlib.metadata import version
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from sb3_contrib import TRPO
+from stable_baselines3.common.env_util import make_vec_env
+
+from airl_wrappers import AIRLCallback, collect_demonstrations
+from airl_wrappers._io import atomic_write_bytes
+
+
+def run(env_id: str, steps: int, seed: int, demos: Any | None) -> float:
+    """Env steps per second of one TRPO run (with AIRL when ``demos`` is given)."""
+    env = make_vec_env(env_id, n_envs=1, seed=seed)
+    model = TRPO("MlpPolicy", env, seed=seed)  # SB3 defaults: 2048 steps per update
+    callback = AIRLCallback(demos, seed=seed) if demos is not None else None
+    start = time.perf_counter()
+    model.learn(steps, callback=callback)
+    return steps / (time.perf_counter() - start)
+
+
+def random_demos(env_id: str, seed: int) -> Any:
+    space = gym.make(env_id).action_space
+    space.seed(seed)
+    return collect_demonstrations(lambda obs: space.sample(), env_id, 5, seed=seed)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--env", nargs="+", default=["HalfCheetah-v5", "Pendulum-v1"])
+    parser.add_argument("--steps", type=int, default=20_480)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", type=Path, help="also write the numbers here")
+    parser.add_argument("--threads", type=int, default=1, help="torch threads, same for both")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    results: dict[str, Any] = {}
+    for env_id in args.env:
+        demos = random_demos(env_id, args.seed)
+        run(env_id, 2048, args.seed, demos)  # warm-up: imports, allocator, MuJoCo model load
+        plain, airl = [], []
+        for r in range(args.repeats):
+            order = ["plain", "airl"] if r % 2 == 0 else ["airl", "plain"]
+            for mode in order:
+                sps = run(env_id, args.steps, args.seed + r, demos if mode == "airl" else None)
+                (plain if mode == "plain" else airl).append(sps)
+        p, a = float(np.median(plain)), float(np.median(airl))
+        results[env_id] = {
+            "plain_steps_per_s": p,
+            "airl_steps_per_s": a,
+            "ratio": a / p,
+            "plain_runs": plain,
+            "airl_runs": airl,
+        }
+        print(
+            f"{env_id:16s} plain {p:8.0f} steps/s   AIRL {a:8.0f} steps/s   ratio {a / p:.3f}",
+            flush=True,
+        )
+    meta = {
+        "threads": args.threads,
+        "steps": args.steps,
+        "repeats": args.repeats,
+        "seed": args.seed,
+        "command": "python -m benchmarks.overhead "
+        + " ".join(sys.argv[1:] if argv is None else argv),
+        "versions": {
+            p: version(p)
+            for p in ("torch", "stable-baselines3", "sb3-contrib", "gymnasium", "mujoco")
+        },
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+    }
+    if args.json:
+        atomic_write_bytes(
+            args.json, json.dumps({"meta": meta, "results": results}, indent=2).encode()
+        )
+
+
+if __name__ == "__main__":
+    main()

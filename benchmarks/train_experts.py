@@ -1,0 +1,149 @@
+"""Train experts on the true reward and ship their demonstrations.
+
+    python -m benchmarks.train_experts --env Pendulum-v1 --seed 0
+
+Training checkpoints every ``--chunks``-th of the budget under ``--workdir`` and resumes from
+the last checkpoint when run again. Then it records demonstrations with
+``collect_demonstrations``, writes them to ``airl_wrappers/data/demos/`` and updates the
+manifest with the expert's settings, package versions, and demo and random-policy returns.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+from dataclasses import dataclass, field
+from importlib.metadata import version
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+from sb3_contrib import TRPO
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.env_util import make_vec_env
+from tqdm.auto import tqdm
+
+import airl_wrappers.envs  # noqa: F401  (registers our envs)
+from airl_wrappers import collect_demonstrations
+from airl_wrappers._io import atomic_write_bytes
+from airl_wrappers.data import DEMOS_DIR, MANIFEST, demo_file_name
+
+ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "trpo": TRPO}
+
+
+@dataclass
+class ExpertConfig:
+    algo: str
+    steps: int
+    n_envs: int
+    hyperparams: dict[str, Any] = field(default_factory=dict)
+    n_episodes: int = 50
+
+
+EXPERTS: dict[str, ExpertConfig] = {
+    # rl-zoo3's SAC settings: near-optimal swing-ups from every start in 20k steps.
+    "Pendulum-v1": ExpertConfig("sac", 20_000, 1, {"learning_rate": 1e-3}),
+}
+
+
+def train(env_id: str, cfg: ExpertConfig, seed: int, workdir: Path, chunks: int) -> BaseAlgorithm:
+    """Train (or resume) an expert; the checkpoint is the model zip plus a step count."""
+    ckpt = workdir / f"{demo_file_name(env_id)[:-4]}-seed{seed}"
+    env = make_vec_env(env_id, n_envs=cfg.n_envs, seed=seed)
+    algo = ALGOS[cfg.algo]
+    if ckpt.with_suffix(".zip").is_file():
+        model = algo.load(ckpt.with_suffix(".zip"), env=env)
+        print(f"resuming {env_id} from {model.num_timesteps} steps")
+    else:
+        model = algo("MlpPolicy", env, seed=seed, **cfg.hyperparams)
+    chunk = cfg.steps // chunks
+    with tqdm(total=cfg.steps, initial=model.num_timesteps, desc=f"expert {env_id}") as bar:
+        while model.num_timesteps < cfg.steps:
+            before = model.num_timesteps
+            model.learn(min(chunk, cfg.steps - before), reset_num_timesteps=False)
+            tmp = ckpt.with_name(ckpt.name + ".tmp.zip")
+            model.save(tmp)
+            os.replace(tmp, ckpt.with_suffix(".zip"))
+            bar.update(model.num_timesteps - before)
+    return model
+
+
+def random_return(env_id: str, episodes: int, seed: int) -> tuple[float, float]:
+    env = gym.make(env_id)
+    env.action_space.seed(seed)
+    demos = collect_demonstrations(lambda obs: env.action_space.sample(), env, episodes, seed=seed)
+    returns = demos.returns()
+    return float(returns.mean()), float(returns.std())
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--env", required=True, choices=sorted(EXPERTS))
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--steps", type=int, help="override the training budget")
+    parser.add_argument("--episodes", type=int, help="override the number of demo episodes")
+    parser.add_argument("--chunks", type=int, default=10, help="checkpoints per run")
+    parser.add_argument("--workdir", type=Path, default=Path("runs/experts"))
+    parser.add_argument("--out", type=Path, default=DEMOS_DIR)
+    args = parser.parse_args(argv)
+    cfg = EXPERTS[args.env]
+    if args.steps:
+        cfg.steps = args.steps
+    if args.episodes:
+        cfg.n_episodes = args.episodes
+    args.workdir.mkdir(parents=True, exist_ok=True)
+    model = train(args.env, cfg, args.seed, args.workdir, args.chunks)
+    demos = collect_demonstrations(
+        model,
+        gym.make(args.env),
+        cfg.n_episodes,
+        deterministic=True,
+        seed=args.seed + 1000,
+        progress_bar=True,
+    )
+    demos.metadata.update({"expert_algo": cfg.algo, "expert_steps": cfg.steps})
+    path = demos.save(args.out / demo_file_name(args.env))
+    returns = demos.returns()
+    rand_mean, rand_std = random_return(args.env, 20, args.seed + 2000)
+    manifest_path = args.out / MANIFEST.name
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
+    manifest[args.env] = {
+        "file": path.name,
+        "expert_algo": cfg.algo,
+        "expert_steps": cfg.steps,
+        "expert_hyperparams": cfg.hyperparams,
+        "n_envs": cfg.n_envs,
+        "seed": args.seed,
+        "episodes": len(demos),
+        "transitions": demos.n_transitions,
+        "demo_return_mean": float(returns.mean()),
+        "demo_return_std": float(returns.std()),
+        "random_return_mean": rand_mean,
+        "random_return_std": rand_std,
+        "command": f"python -m benchmarks.train_experts --env {args.env} --seed {args.seed}",
+        "versions": {
+            p: version(p)
+            for p in (
+                "airl-wrappers",
+                "stable-baselines3",
+                "sb3-contrib",
+                "gymnasium",
+                "torch",
+                "numpy",
+            )
+        }
+        | {"python": platform.python_version()},
+    }
+    text = json.dumps(dict(sorted(manifest.items())), indent=2) + "\n"
+    atomic_write_bytes(manifest_path, text.encode())
+    print(
+        f"{args.env}: demos {returns.mean():.1f} ± {returns.std():.1f} "
+        f"(random {rand_mean:.1f}) -> {path}"
+    )
+
+
+if __name__ == "__main__":
+    main()
