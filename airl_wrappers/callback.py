@@ -315,16 +315,21 @@ class AIRLCallback(BaseCallback):
         return Batch(obs, acts, next_obs, terminated, self._log_pi(rows))
 
     def train_discriminator(self) -> dict[str, float]:
-        """``disc_updates`` steps on expert vs replayed policy samples; mean metrics."""
+        """``disc_updates`` steps on expert vs replayed policy samples; mean metrics.
+
+        The policy does not change during these steps, so log π of every sampled row is
+        computed in one pass up front: the same numbers as per step, at a fraction of the cost.
+        """
         assert self.trainer is not None
+        n, size = self.disc_updates, self.disc_batch_size
+        idx = torch.randint(len(self.expert["obs"]), (n * size,), generator=self.generator)
+        expert = self._batch({k: v[idx.numpy()] for k, v in self.expert.items()})
+        policy = self._batch(self.replay.sample(n * size, self.generator))
         totals: dict[str, float] = {}
-        n_expert = len(self.expert["obs"])
-        for _ in range(self.disc_updates):
-            idx = torch.randint(n_expert, (self.disc_batch_size,), generator=self.generator).numpy()
-            expert = self._batch({k: v[idx] for k, v in self.expert.items()})
-            policy = self._batch(self.replay.sample(self.disc_batch_size, self.generator))
-            for key, value in self.trainer.step(expert, policy).items():
-                totals[key] = totals.get(key, 0.0) + value / self.disc_updates
+        for i in range(n):
+            rows = slice(i * size, (i + 1) * size)
+            for key, value in self.trainer.step(expert.rows(rows), policy.rows(rows)).items():
+                totals[key] = totals.get(key, 0.0) + value / n
         return totals
 
     # --- saving and resuming ---------------------------------------------------------------

@@ -23,6 +23,17 @@ class Batch:
     terminated: torch.Tensor
     log_pi: torch.Tensor
 
+    def rows(self, index: slice) -> Batch:
+        return Batch(*(t[index] for t in self._fields()))
+
+    def _fields(self) -> tuple[torch.Tensor, ...]:
+        return (self.obs, self.acts, self.next_obs, self.terminated, self.log_pi)
+
+    @staticmethod
+    def cat(first: Batch, second: Batch) -> Batch:
+        pairs = zip(first._fields(), second._fields(), strict=True)
+        return Batch(*(torch.cat(pair) for pair in pairs))
+
 
 def airl_logits(f: torch.Tensor, log_pi: torch.Tensor) -> torch.Tensor:
     """logit D = log D − log(1 − D) = f − log π(a|s), the policy's reward in Alg. 1."""
@@ -50,8 +61,10 @@ class DiscriminatorTrainer:
 
     def step(self, expert: Batch, policy: Batch) -> dict[str, float]:
         """One gradient step; returns the loss and each class's accuracy before the step."""
-        expert_logits = self.logits(expert)
-        policy_logits = self.logits(policy)
+        # One forward pass over both classes: the networks are small, so calls cost more
+        # than rows.
+        logits = self.logits(Batch.cat(expert, policy))
+        expert_logits, policy_logits = logits[: len(expert.obs)], logits[len(expert.obs) :]
         loss = discriminator_loss(expert_logits, policy_logits)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
