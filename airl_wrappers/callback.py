@@ -25,11 +25,11 @@ from stable_baselines3.common.vec_env import VecNormalize, unwrap_vec_normalize
 from airl_wrappers._io import atomic_write
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
-from airl_wrappers.errors import UnsupportedAlgorithmError
+from airl_wrappers.errors import AIRLError, UnsupportedAlgorithmError
 from airl_wrappers.formats import load_demonstrations
 from airl_wrappers.replay import Rollout, RolloutReplay
 from airl_wrappers.reward_file import save_reward_file
-from airl_wrappers.reward_net import RewardNet, RewardNetConfig
+from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
 from airl_wrappers.spaces import action_dim, check_supported, encode_actions, obs_dim
 
 
@@ -57,6 +57,9 @@ class AIRLCallback(BaseCallback):
             g − α·log π, as the authors' released code does by default: f − g is shaping by the
             potential h with the policy's own γ, so both have the same optimal policy, but with
             "g" the critic need not track h, which the discriminator changes every rollout.
+        discriminator: ``"airl"``, or ``"gail"`` for the paper's GAIL baseline: an
+            unstructured D(s, a) (hidden layers ``g_hidden``, default 2×32) whose policy
+            reward is −log(1 − D) − α·log π. GAIL learns no transferable reward.
         gamma: discount of the shaping term; defaults to the algorithm's gamma.
         g_hidden: hidden widths of g; empty gives the linear g of App. D.
         h_hidden: hidden widths of h (App. D: two layers of 32 ReLU units).
@@ -76,6 +79,7 @@ class AIRLCallback(BaseCallback):
         replay_iterations: int = 20,
         entropy_weight: float = 1.0,
         policy_reward: Literal["f", "g"] = "f",
+        discriminator: Literal["airl", "gail"] = "airl",
         gamma: float | None = None,
         g_hidden: Sequence[int] = (),
         h_hidden: Sequence[int] = (32, 32),
@@ -96,6 +100,9 @@ class AIRLCallback(BaseCallback):
         if policy_reward not in ("f", "g"):
             raise ValueError(f'policy_reward must be "f" or "g", got {policy_reward!r}')
         self.policy_reward = policy_reward
+        if discriminator not in ("airl", "gail"):
+            raise ValueError(f'discriminator must be "airl" or "gail", got {discriminator!r}')
+        self.discriminator = discriminator
         self.gamma = gamma
         self.g_hidden = tuple(g_hidden)
         self.h_hidden = tuple(h_hidden)
@@ -106,7 +113,7 @@ class AIRLCallback(BaseCallback):
         self.disc_weight_decay = disc_weight_decay
         self.seed = seed
         self.replay = RolloutReplay(replay_iterations)
-        self.reward_net: RewardNet | None = None
+        self.reward_net: RewardNet | GAILNet | None = None
         self.trainer: DiscriminatorTrainer | None = None
         self.generator = torch.Generator()
         self.n_rounds = 0
@@ -159,6 +166,10 @@ class AIRLCallback(BaseCallback):
 
     def _new_config(self) -> RewardNetConfig:
         gamma = float(self.algo.gamma if self.gamma is None else self.gamma)
+        if self.discriminator == "gail":
+            hidden = self.g_hidden or (32, 32)
+            dims = obs_dim(self.obs_space), action_dim(self.act_space)
+            return RewardNetConfig(*dims, False, gamma, hidden, (), kind="gail")
         return RewardNetConfig(
             obs_dim(self.obs_space),
             action_dim(self.act_space),
@@ -177,7 +188,7 @@ class AIRLCallback(BaseCallback):
         with torch.random.fork_rng(devices=[]):
             if self.seed is not None:
                 torch.manual_seed(self.seed)
-            self.reward_net = RewardNet(config, mean, std)
+            self.reward_net = make_net(config, mean, std)
         self.reward_net.to(self.device)
         self.trainer = DiscriminatorTrainer(
             self.reward_net, lr=self.disc_lr, weight_decay=self.disc_weight_decay
@@ -276,7 +287,10 @@ class AIRLCallback(BaseCallback):
             self.replay.rollouts[-1], ("obs", "g_acts", "next_obs", "terminated")
         )
         with torch.no_grad():
-            if self.policy_reward == "f":
+            if isinstance(self.reward_net, GAILNet):
+                # −log(1 − D) = softplus(logit D)
+                learned = torch.nn.functional.softplus(self.reward_net.logits(obs, acts))
+            elif self.policy_reward == "f":
                 learned = self.reward_net.f(obs, acts, next_obs, terminated)
             else:
                 learned = self.reward_net.g(obs, acts)
@@ -337,6 +351,11 @@ class AIRLCallback(BaseCallback):
         """Write the frozen reward (g, h, normalisation, spaces, γ) to a safe reward file."""
         if self.reward_net is None:
             raise RuntimeError("no reward yet: call model.learn(..., callback=this) first")
+        if isinstance(self.reward_net, GAILNet):
+            raise AIRLError(
+                "GAIL's discriminator is not a reward that transfers; save the policy "
+                "(model.save) and run it instead, or use discriminator='airl'."
+            )
         extra = {
             "entropy_weight": self.entropy_weight,
             "policy_reward": self.policy_reward,

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import torch
 import torch.nn.functional as F
 
-from airl_wrappers.reward_net import RewardNet
+from airl_wrappers.reward_net import GAILNet, RewardNet
 
 
 @dataclass
@@ -49,13 +49,17 @@ def discriminator_loss(expert_logits: torch.Tensor, policy_logits: torch.Tensor)
 
 
 class DiscriminatorTrainer:
-    """Adam on the logistic loss of the AIRL discriminator."""
+    """Adam on the logistic loss of the AIRL discriminator (or of GAIL's D(s, a))."""
 
-    def __init__(self, reward_net: RewardNet, lr: float = 3e-4, weight_decay: float = 0.0):
+    def __init__(
+        self, reward_net: RewardNet | GAILNet, lr: float = 3e-4, weight_decay: float = 0.0
+    ):
         self.reward_net = reward_net
         self.optimizer = torch.optim.Adam(reward_net.parameters(), lr=lr, weight_decay=weight_decay)
 
     def logits(self, batch: Batch) -> torch.Tensor:
+        if isinstance(self.reward_net, GAILNet):
+            return self.reward_net.logits(batch.obs, batch.acts)
         f = self.reward_net.f(batch.obs, batch.acts, batch.next_obs, batch.terminated)
         return airl_logits(f, batch.log_pi)
 

@@ -21,6 +21,7 @@ class RewardNetConfig:
     gamma: float = 0.99
     g_hidden: tuple[int, ...] = ()
     h_hidden: tuple[int, ...] = (32, 32)
+    kind: str = "airl"  # "gail": an unstructured D(s, a) with g_hidden as its hidden layers
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -34,6 +35,7 @@ class RewardNetConfig:
             gamma=float(data["gamma"]),
             g_hidden=tuple(int(x) for x in data["g_hidden"]),
             h_hidden=tuple(int(x) for x in data["h_hidden"]),
+            kind=str(data.get("kind", "airl")),
         )
 
 
@@ -47,15 +49,29 @@ def mlp(in_dim: int, hidden: Sequence[int], out_dim: int = 1) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
-class RewardNet(nn.Module):
+class _Normalized(nn.Module):
+    """Observation standardisation kept inside the model, saved with it."""
+
+    obs_mean: torch.Tensor
+    obs_std: torch.Tensor
+
+    def __init__(self, obs_dim: int, obs_mean: np.ndarray | None, obs_std: np.ndarray | None):
+        super().__init__()
+        mean = np.zeros(obs_dim) if obs_mean is None else obs_mean
+        std = np.ones(obs_dim) if obs_std is None else obs_std
+        self.register_buffer("obs_mean", torch.as_tensor(mean, dtype=torch.float32).reshape(-1))
+        self.register_buffer("obs_std", torch.as_tensor(std, dtype=torch.float32).reshape(-1))
+
+    def normalize(self, obs: torch.Tensor) -> torch.Tensor:
+        return (obs - self.obs_mean) / self.obs_std
+
+
+class RewardNet(_Normalized):
     """g_θ and h_φ of Eq. (4), with observation normalisation kept inside the model.
 
     Keeping the normalisation statistics as buffers makes a saved reward independent of any
     VecNormalize file: it always takes original (unnormalised) observations.
     """
-
-    obs_mean: torch.Tensor
-    obs_std: torch.Tensor
 
     def __init__(
         self,
@@ -63,22 +79,15 @@ class RewardNet(nn.Module):
         obs_mean: np.ndarray | None = None,
         obs_std: np.ndarray | None = None,
     ) -> None:
-        super().__init__()
+        super().__init__(config.obs_dim, obs_mean, obs_std)
         self.config = config
         g_in = config.obs_dim + (0 if config.state_only else config.act_dim)
         self.g_net = mlp(g_in, config.g_hidden)
         self.h_net = mlp(config.obs_dim, config.h_hidden)
-        mean = np.zeros(config.obs_dim) if obs_mean is None else obs_mean
-        std = np.ones(config.obs_dim) if obs_std is None else obs_std
-        self.register_buffer("obs_mean", torch.as_tensor(mean, dtype=torch.float32).reshape(-1))
-        self.register_buffer("obs_std", torch.as_tensor(std, dtype=torch.float32).reshape(-1))
 
     @property
     def gamma(self) -> float:
         return self.config.gamma
-
-    def normalize(self, obs: torch.Tensor) -> torch.Tensor:
-        return (obs - self.obs_mean) / self.obs_std
 
     def g(self, obs: torch.Tensor, acts: torch.Tensor | None = None) -> torch.Tensor:
         """g_θ(s) or g_θ(s, a): the reward approximator of Eq. (4), shape (N,)."""
@@ -107,3 +116,32 @@ class RewardNet(nn.Module):
         """
         keep = 1.0 - terminated.to(obs.dtype)
         return self.g(obs, acts) + self.gamma * keep * self.h(next_obs) - self.h(obs)
+
+
+class GAILNet(_Normalized):
+    """The GAIL baseline's unstructured discriminator D(s, a) = σ(d(s, a)) (App. D: 2×32 ReLU)."""
+
+    def __init__(
+        self,
+        config: RewardNetConfig,
+        obs_mean: np.ndarray | None = None,
+        obs_std: np.ndarray | None = None,
+    ) -> None:
+        super().__init__(config.obs_dim, obs_mean, obs_std)
+        self.config = config
+        self.d_net = mlp(config.obs_dim + config.act_dim, config.g_hidden)
+
+    def logits(self, obs: torch.Tensor, acts: torch.Tensor) -> torch.Tensor:
+        """d(s, a) = log D − log(1 − D), shape (N,)."""
+        return self.d_net(torch.cat([self.normalize(obs), acts], dim=-1)).squeeze(-1)
+
+
+def make_net(
+    config: RewardNetConfig, obs_mean: np.ndarray | None = None, obs_std: np.ndarray | None = None
+) -> RewardNet | GAILNet:
+    """The discriminator network ``config.kind`` asks for."""
+    if config.kind == "gail":
+        return GAILNet(config, obs_mean, obs_std)
+    if config.kind != "airl":
+        raise ValueError(f'unknown discriminator kind {config.kind!r}; use "airl" or "gail"')
+    return RewardNet(config, obs_mean, obs_std)

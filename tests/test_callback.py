@@ -14,7 +14,8 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecNormalize
 
-from airl_wrappers import AIRLCallback, Demonstrations, UnsupportedAlgorithmError
+from airl_wrappers import AIRLCallback, AIRLError, Demonstrations, UnsupportedAlgorithmError
+from airl_wrappers.reward_net import GAILNet
 
 
 class Probe(BaseCallback):
@@ -82,7 +83,7 @@ def gae(
     return adv
 
 
-@pytest.mark.parametrize("policy_reward", ["f", "g"])
+@pytest.mark.parametrize("policy_reward", ["f", "g", "gail"])
 def test_relabelled_rewards_and_gae(pendulum_demos: Demonstrations, policy_reward: str) -> None:
     # n_envs=2, episodes truncated by a 7-step time limit inside a 16-step rollout.
     env = make_vec_env("Pendulum-v1", n_envs=2, seed=0, env_kwargs={"max_episode_steps": 7})
@@ -92,7 +93,8 @@ def test_relabelled_rewards_and_gae(pendulum_demos: Demonstrations, policy_rewar
         entropy_weight=0.5,
         seed=0,
         disc_batch_size=16,
-        policy_reward=policy_reward,  # type: ignore[arg-type]
+        policy_reward="f" if policy_reward == "gail" else policy_reward,  # type: ignore[arg-type]
+        discriminator="gail" if policy_reward == "gail" else "airl",
     )
     snap = learn(model, airl).snapshots[0]
 
@@ -113,10 +115,14 @@ def test_relabelled_rewards_and_gae(pendulum_demos: Demonstrations, policy_rewar
         )
         obs, next_obs = (torch.as_tensor(snap[k].reshape(32, -1)) for k in ("obs", "next_obs"))
         terminated = torch.as_tensor(snap["terminated"].reshape(32))
-        f = net.f(obs, None, next_obs, terminated).numpy().reshape(16, 2)
-        g = net.g(obs).numpy().reshape(16, 2)
+        if isinstance(net, GAILNet):
+            acts = torch.as_tensor(np.clip(snap["actions"].reshape(32, 1), -2, 2))
+            d = net.logits(obs, acts).numpy().reshape(16, 2)
+            learned = np.log1p(np.exp(d))  # −log(1 − D) with D = σ(d)
+        else:
+            f = net.f(obs, None, next_obs, terminated).numpy().reshape(16, 2)
+            learned = f if policy_reward == "f" else net.g(obs).numpy().reshape(16, 2)
     bootstrap = np.where(truncated_steps, 0.9 * terminal_values, 0.0)
-    learned = f if policy_reward == "f" else g
     expected = learned - 0.5 * snap["log_probs"] + bootstrap
     np.testing.assert_allclose(snap["rewards"], expected, rtol=1e-5, atol=1e-5)
     # terminal observations (not the reset ones) serve as s' at the truncated steps
@@ -299,3 +305,26 @@ def test_discriminator_options_reach_the_optimizer(pendulum_demos: Demonstration
     assert airl.trainer is not None
     group = airl.trainer.optimizer.param_groups[0]
     assert (group["lr"], group["weight_decay"]) == (5e-4, 0.01)
+
+
+def test_gail_baseline_trains_and_refuses_to_save_a_reward(
+    pendulum_demos: Demonstrations, tmp_path: Any
+) -> None:
+    model = TRPO("MlpPolicy", make_vec_env("Pendulum-v1", n_envs=1, seed=0), n_steps=64, seed=0)
+    gail = AIRLCallback(pendulum_demos, discriminator="gail", seed=0, disc_batch_size=16)
+    probe = learn(model, gail, rollouts=2)
+    assert isinstance(gail.reward_net, GAILNet)
+    assert [m.out_features for m in gail.reward_net.d_net if hasattr(m, "out_features")] == [
+        32,
+        32,
+        1,
+    ]
+    assert np.isfinite(probe.snapshots[-1]["logged"]["airl/disc_loss"])
+    with pytest.raises(AIRLError, match="not a reward that transfers"):
+        gail.save_reward(tmp_path / "gail.airl")
+    state = gail.state_dict()
+    resumed = AIRLCallback(pendulum_demos, discriminator="gail")
+    resumed.load_checkpoint(gail.save_checkpoint(tmp_path / "gail.ckpt"))
+    resumed.init_callback(model)
+    assert isinstance(resumed.reward_net, GAILNet)
+    assert state["config"]["kind"] == "gail"

@@ -13,7 +13,7 @@ from airl_wrappers.discriminator import (
     airl_logits,
     discriminator_loss,
 )
-from airl_wrappers.reward_net import RewardNet, RewardNetConfig
+from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
 
 
 def test_logit_is_log_odds_of_d() -> None:
@@ -46,3 +46,24 @@ def test_training_separates_expert_from_policy() -> None:
         metrics = trainer.step(batch(1.0), batch(-1.0))
     assert metrics["expert_acc"] > 0.95 and metrics["policy_acc"] > 0.95
     assert metrics["disc_loss"] < 0.2
+
+
+def test_gail_logit_is_d_of_state_and_action() -> None:
+    cfg = RewardNetConfig(obs_dim=1, act_dim=1, state_only=False, g_hidden=(), kind="gail")
+    net = GAILNet(cfg)
+    layer = net.d_net[0]
+    assert isinstance(layer, torch.nn.Linear)
+    with torch.no_grad():
+        layer.weight.copy_(torch.tensor([[2.0, -1.0]]))
+        layer.bias.fill_(0.5)
+    batch = Batch(
+        torch.tensor([[1.0]]),
+        torch.tensor([[3.0]]),
+        torch.zeros(1, 1),
+        torch.zeros(1),
+        torch.tensor([-7.0]),
+    )
+    # 2·1 − 1·3 + 0.5 = −0.5; log π plays no part in GAIL's logit
+    assert DiscriminatorTrainer(net).logits(batch).item() == pytest.approx(-0.5)
+    with pytest.raises(ValueError, match="unknown discriminator kind"):
+        make_net(RewardNetConfig(obs_dim=1, act_dim=1, kind="gcl"))
