@@ -27,6 +27,7 @@ from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
 from airl_wrappers.errors import AIRLError, UnsupportedAlgorithmError
 from airl_wrappers.formats import load_demonstrations
+from airl_wrappers.recorder import RolloutRecorder
 from airl_wrappers.replay import Rollout, RolloutReplay
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
@@ -200,53 +201,22 @@ class AIRLCallback(BaseCallback):
             self._pending_state = None
 
     def _allocate(self) -> None:
-        n, e = self.algo.n_steps, self.algo.n_envs
-        d = obs_dim(self.obs_space)
-        act_shape = (e,) + tuple(self.act_space.shape or ())
-        self._obs = np.zeros((n, e, d), np.float32)
-        self._next_obs = np.zeros((n, e, d), np.float32)
-        self._terminated = np.zeros((n, e), np.float32)
-        self._acts = np.zeros((n, *act_shape), np.float32)
-        self._env_rewards = np.zeros((n, e), np.float32)
-        self._t = 0
+        act_shape = tuple(self.act_space.shape or ())
+        self.recorder = RolloutRecorder(
+            self.algo.n_steps,
+            self.algo.n_envs,
+            obs_dim(self.obs_space),
+            act_shape,
+            self.vec_normalize,
+        )
 
     # --- during the rollout --------------------------------------------------------------
-    def _original_obs(self, obs: np.ndarray) -> np.ndarray:
-        """Observations as the environment emitted them (before VecNormalize)."""
-        raw = obs if self.vec_normalize is None else self.vec_normalize.unnormalize_obs(obs)
-        return np.asarray(raw, np.float32).reshape(len(obs), -1)
-
     def _on_rollout_start(self) -> None:
-        self._t = 0
-        raw: Any = self.algo._last_obs
-        if self.vec_normalize is not None:
-            raw = self.vec_normalize.get_original_obs()
-        assert isinstance(raw, np.ndarray), "dict observations are not supported"
-        self._current_obs = np.asarray(raw, np.float32).reshape(self.algo.n_envs, -1).copy()
+        self.recorder.start(self.algo._last_obs)
 
     def _on_step(self) -> bool:
-        t, infos, dones = self._t, self.locals["infos"], self.locals["dones"]
-        if self.vec_normalize is not None:
-            new_obs = np.asarray(self.vec_normalize.get_original_obs(), np.float32)
-        else:
-            new_obs = np.asarray(self.locals["new_obs"], np.float32)
-        new_obs = new_obs.reshape(len(dones), -1)
-        self._obs[t] = self._current_obs
-        self._next_obs[t] = new_obs
-        for i in np.flatnonzero(dones):
-            # s' of the last step is the terminal observation; new_obs already holds the reset.
-            self._next_obs[t, i] = self._original_obs(infos[i]["terminal_observation"][None])[0]
-            if not infos[i].get("TimeLimit.truncated", False):
-                self._terminated[t, i] = 1.0
-                self._warn_horizon()
-            else:
-                self._terminated[t, i] = 0.0
-        self._terminated[t, ~dones] = 0.0
-        self._acts[t] = self.locals["clipped_actions"]
-        # A copy taken before SB3 adds γ·V(terminal obs) to truncated steps, in place.
-        self._env_rewards[t] = self.locals["rewards"]
-        self._current_obs = new_obs
-        self._t += 1
+        if self.recorder.step(self.locals):
+            self._warn_horizon()
         return True
 
     def _warn_horizon(self) -> None:
@@ -258,15 +228,16 @@ class AIRLCallback(BaseCallback):
     def _on_rollout_end(self) -> None:
         buf = self.algo.rollout_buffer
         n, e = buf.buffer_size, buf.n_envs
-        if self._t != n:
-            raise RuntimeError(f"AIRLCallback recorded {self._t} steps of a {n}-step rollout")
+        rec = self.recorder
+        if rec.t != n:
+            raise RuntimeError(f"AIRLCallback recorded {rec.t} steps of a {n}-step rollout")
         rows = n * e
         self.replay.add(
             {
-                "obs": self._obs.reshape(rows, -1).copy(),
-                "next_obs": self._next_obs.reshape(rows, -1).copy(),
-                "terminated": self._terminated.reshape(rows).copy(),
-                "g_acts": encode_actions(self.act_space, self._acts.reshape(rows, -1)),
+                "obs": rec.obs.reshape(rows, -1).copy(),
+                "next_obs": rec.next_obs.reshape(rows, -1).copy(),
+                "terminated": rec.terminated.reshape(rows).copy(),
+                "g_acts": encode_actions(self.act_space, rec.acts.reshape(rows, -1)),
                 "pi_acts": buf.actions.reshape(rows, -1).astype(np.float32),
             }
         )
@@ -297,7 +268,7 @@ class AIRLCallback(BaseCallback):
         # log π of the sampled action under the current policy, exactly as SB3 stored it.
         learned_np = learned.cpu().numpy().reshape(buf.rewards.shape)
         reward = learned_np - self.entropy_weight * buf.log_probs
-        bootstrap = buf.rewards - self._env_rewards
+        bootstrap = buf.rewards - self.recorder.env_rewards
         buf.rewards[:] = reward + bootstrap
         buf.compute_returns_and_advantage(
             last_values=self.locals["values"], dones=self.locals["dones"]

@@ -11,6 +11,7 @@ manifest with the expert's settings, package versions, and demo and random-polic
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import os
 import platform
@@ -20,10 +21,14 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
+import torch
 from sb3_contrib import TRPO
 from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import VecNormalize
+from torch import nn
 from tqdm.auto import tqdm
 
 import airl_wrappers.envs  # noqa: F401  (registers our envs)
@@ -41,18 +46,84 @@ class ExpertConfig:
     n_envs: int
     hyperparams: dict[str, Any] = field(default_factory=dict)
     n_episodes: int = 50
+    normalize: bool = False  # VecNormalize observations (and rewards) while training
 
+
+class NormalizedPolicy:
+    """An expert trained under VecNormalize, acting on raw observations."""
+
+    def __init__(self, model: BaseAlgorithm, vec_normalize: VecNormalize) -> None:
+        self.model, self.vec_normalize = model, vec_normalize
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        return self.model.predict(
+            self.vec_normalize.normalize_obs(obs), deterministic=deterministic
+        )
+
+
+def save_stats(vec_normalize: VecNormalize, path: Path) -> None:
+    """VecNormalize statistics as a pickle-free .npz, written atomically."""
+    arrays = {
+        f"{name}_{k}": np.asarray(getattr(getattr(vec_normalize, name), k))
+        for name in ("obs_rms", "ret_rms")
+        for k in ("mean", "var", "count")
+    }
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)  # type: ignore[arg-type]
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def load_stats(vec_normalize: VecNormalize, path: Path) -> None:
+    with np.load(path, allow_pickle=False) as data:
+        for name in ("obs_rms", "ret_rms"):
+            rms = getattr(vec_normalize, name)
+            rms.mean, rms.var, rms.count = (data[f"{name}_{k}"] for k in ("mean", "var", "count"))
+
+
+# rl-zoo3's tuned PPO settings for MuJoCo locomotion (HalfCheetah), reused for the ants.
+MUJOCO_PPO: dict[str, Any] = {
+    "batch_size": 64,
+    "n_steps": 512,
+    "gamma": 0.98,
+    "learning_rate": 2.0633e-05,
+    "ent_coef": 0.000401762,
+    "clip_range": 0.1,
+    "n_epochs": 20,
+    "gae_lambda": 0.92,
+    "max_grad_norm": 0.8,
+    "vf_coef": 0.58096,
+    "policy_kwargs": {
+        "log_std_init": -2,
+        "ortho_init": False,
+        "activation_fn": nn.ReLU,
+        "net_arch": {"pi": [256, 256], "vf": [256, 256]},
+    },
+}
 
 EXPERTS: dict[str, ExpertConfig] = {
     # rl-zoo3's SAC settings: near-optimal swing-ups from every start in 20k steps.
     "Pendulum-v1": ExpertConfig("sac", 20_000, 1, {"learning_rate": 1e-3}),
+    # Fewer episodes where observations are wide: the shipped demos stay under 30 MB.
+    "HalfCheetah-v5": ExpertConfig("ppo", 1_000_000, 1, MUJOCO_PPO, 25, normalize=True),
+    "Ant-v5": ExpertConfig("ppo", 1_000_000, 1, MUJOCO_PPO, 10, normalize=True),
+    "airl_wrappers/Ant-v0": ExpertConfig("ppo", 1_000_000, 1, MUJOCO_PPO, 25, normalize=True),
+    # Swimmer needs a discount close to 1 (rl-zoo3 uses 0.9999).
+    "Swimmer-v5": ExpertConfig(
+        "trpo", 500_000, 2, {"gamma": 0.9999, "n_steps": 1024}, normalize=False
+    ),
+    "airl_wrappers/PointMazeTrain-v0": ExpertConfig("trpo", 300_000, 4, {"n_steps": 512}),
 }
 
 
-def train(env_id: str, cfg: ExpertConfig, seed: int, workdir: Path, chunks: int) -> BaseAlgorithm:
-    """Train (or resume) an expert; the checkpoint is the model zip plus a step count."""
+def train(env_id: str, cfg: ExpertConfig, seed: int, workdir: Path, chunks: int) -> Any:
+    """Train (or resume) an expert; the checkpoint is the model zip (+ normalisation stats)."""
     ckpt = workdir / f"{demo_file_name(env_id)[:-4]}-seed{seed}"
-    env = make_vec_env(env_id, n_envs=cfg.n_envs, seed=seed)
+    stats = ckpt.with_suffix(".stats.npz")
+    env: Any = make_vec_env(env_id, n_envs=cfg.n_envs, seed=seed)
+    if cfg.normalize:
+        env = VecNormalize(env, gamma=cfg.hyperparams.get("gamma", 0.99))
+        if stats.is_file():
+            load_stats(env, stats)
     algo = ALGOS[cfg.algo]
     if ckpt.with_suffix(".zip").is_file():
         model = algo.load(ckpt.with_suffix(".zip"), env=env)
@@ -66,8 +137,13 @@ def train(env_id: str, cfg: ExpertConfig, seed: int, workdir: Path, chunks: int)
             model.learn(min(chunk, cfg.steps - before), reset_num_timesteps=False)
             tmp = ckpt.with_name(ckpt.name + ".tmp.zip")
             model.save(tmp)
+            if cfg.normalize:
+                save_stats(env, stats)
             os.replace(tmp, ckpt.with_suffix(".zip"))
             bar.update(model.num_timesteps - before)
+    if cfg.normalize:
+        env.training = False
+        return NormalizedPolicy(model, env)
     return model
 
 
@@ -95,6 +171,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.episodes:
         cfg.n_episodes = args.episodes
     args.workdir.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(1)  # small networks: one thread avoids oversubscribing the machine
     model = train(args.env, cfg, args.seed, args.workdir, args.chunks)
     demos = collect_demonstrations(
         model,
@@ -114,7 +191,8 @@ def main(argv: list[str] | None = None) -> None:
         "file": path.name,
         "expert_algo": cfg.algo,
         "expert_steps": cfg.steps,
-        "expert_hyperparams": cfg.hyperparams,
+        "expert_hyperparams": json.loads(json.dumps(cfg.hyperparams, default=str)),
+        "normalize": cfg.normalize,
         "n_envs": cfg.n_envs,
         "seed": args.seed,
         "episodes": len(demos),
