@@ -155,9 +155,25 @@ def random_return(env_id: str, episodes: int, seed: int) -> tuple[float, float]:
     return float(returns.mean()), float(returns.std())
 
 
+def manifest_table(path: Path) -> str:
+    """The manifest as the Markdown table docs/results.md shows."""
+    rows = [
+        "| env | expert | steps | episodes | demo return | random return |",
+        "|---|---|---|---|---|---|",
+    ]
+    for env_id, e in json.loads(path.read_text()).items():
+        rows.append(
+            f"| {env_id} | {e['expert_algo'].upper()} | {e['expert_steps']:,} | {e['episodes']} "
+            f"| {e['demo_return_mean']:.1f} ± {e['demo_return_std']:.1f} "
+            f"| {e['random_return_mean']:.1f} ± {e['random_return_std']:.1f} |"
+        )
+    return "\n".join(rows)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--env", required=True, choices=sorted(EXPERTS))
+    parser.add_argument("--env", choices=sorted(EXPERTS))
+    parser.add_argument("--table", action="store_true", help="print the manifest as Markdown")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--steps", type=int, help="override the training budget")
     parser.add_argument("--episodes", type=int, help="override the number of demo episodes")
@@ -165,6 +181,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--workdir", type=Path, default=Path("runs/experts"))
     parser.add_argument("--out", type=Path, default=DEMOS_DIR)
     args = parser.parse_args(argv)
+    if args.table:
+        print(manifest_table(args.out / MANIFEST.name))
+        return
+    if args.env is None:
+        parser.error("--env is required (or --table)")
     cfg = EXPERTS[args.env]
     if args.steps:
         cfg.steps = args.steps
