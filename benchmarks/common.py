@@ -1,0 +1,432 @@
+"""What the benchmark scripts share: resumable TRPO runs, true-return evaluation, curves, results.
+
+A work directory holds one benchmark at one setting::
+
+    WORKDIR/settings.json              what the runs were made with (a rerun must match)
+    WORKDIR/results.json               finished (method, seed) pairs: a rerun skips them
+    WORKDIR/<method>/seed<k>/<phase>/  model.zip, airl-<steps>.pt, vecnorm-<steps>.npz, curve.csv
+
+A phase (one ``learn``) checkpoints at the start of a rollout, the one point where the policy
+update of the previous rollout is done and nothing of the next has happened, so the model and
+the AIRL state agree; the step count in the file names ties the files together. A rerun resumes
+from the last checkpoint with fresh environments (close to, not bit-for-bit, an unbroken run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import io
+import json
+import os
+import platform
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from importlib.metadata import version
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from sb3_contrib import TRPO
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.utils import set_random_seed
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
+from torch import nn
+from tqdm.auto import tqdm
+
+from airl_wrappers import AIRLCallback, LearnedRewardWrapper
+from airl_wrappers._io import atomic_write_bytes
+
+Record = dict[str, Any]  # one finished (method, seed): "return", "steps", ...
+# App. D: a two-layer, 32-unit ReLU Gaussian policy for every method (it gives no critic).
+POLICY_KWARGS: dict[str, Any] = {
+    "net_arch": {"pi": [32, 32], "vf": [64, 64]},
+    "activation_fn": nn.ReLU,
+}
+# App. D's TRPO batch of 10000 steps on MuJoCo. The paper gives no critic settings: 20 passes
+# in minibatches of 1000, and SB3's defaults otherwise (KL step 0.01, as rllab's TRPO).
+MUJOCO_TRPO: dict[str, Any] = {
+    "n_steps": 10_000,
+    "batch_size": 1000,
+    "gamma": 0.99,
+    "gae_lambda": 0.95,
+    "n_critic_updates": 20,
+    "policy_kwargs": POLICY_KWARGS,
+}
+CURVE_HEADER = "steps,return,episodes\n"
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer ≥ 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def hidden_sizes(text: str) -> tuple[int, ...]:
+    """argparse type: ``"32,32"`` -> (32, 32); ``"linear"`` or ``""`` -> () (a linear g)."""
+    if text.strip().lower() in ("", "linear"):
+        return ()
+    try:
+        return tuple(positive_int(part) for part in text.split(","))
+    except (ValueError, argparse.ArgumentTypeError) as err:
+        raise argparse.ArgumentTypeError(f"expected widths like 32,32, got {text!r}") from err
+
+
+def add_common_flags(parser: argparse.ArgumentParser) -> None:
+    """Flags both benchmarks take; ``None`` means the per-env default of the script's table."""
+    add = parser.add_argument
+    add("--policy-reward", choices=("f", "g"), help="AIRL policy reward: f or g, minus α log π")
+    add("--entropy-weight", type=float, help="α in f − α log π (App. D: 0.1, point mass 1.0)")
+    add("--g-hidden", type=hidden_sizes, help="widths of g, e.g. 32,32, or linear (App. D)")
+    add("--n-steps", type=positive_int, help="TRPO steps per env per update (batch / envs)")
+    add("--eval-episodes", type=positive_int, default=20, help="episodes per final score")
+    add("--checkpoints", type=positive_int, default=10, help="checkpoints per training phase")
+    add("--out", type=Path, default=Path("docs/results"), help="summary, curves and figure")
+    add("--workdir", type=Path, help="checkpoints (default runs/benchmarks/<name>-<hash>)")
+    add("--threads", type=positive_int, default=1, help="torch threads (small nets: 1)")
+    add("--no-progress", action="store_true", help="no SB3 progress bars")
+
+
+def with_n_steps(trpo: dict[str, Any], n_steps: int | None, n_envs: int) -> dict[str, Any]:
+    """TRPO keyword arguments with another rollout length (``None``: unchanged)."""
+    if n_steps is None:
+        return trpo
+    # SB3 takes the critic's minibatch from the rollout: it must not be the larger.
+    return trpo | {
+        "n_steps": n_steps,
+        "batch_size": min(trpo.get("batch_size", 128), n_steps * n_envs),
+    }
+
+
+def write_json(path: Path, data: Any) -> Path:
+    """Write ``data`` as indented JSON, atomically (a crash never leaves half a file)."""
+    return atomic_write_bytes(path, (json.dumps(data, indent=2, default=str) + "\n").encode())
+
+
+# --- one training phase, resumable ------------------------------------------------------------
+@dataclass
+class Phase:
+    """One TRPO run: on ``env_id``'s true reward, with AIRL, or on a learned reward file."""
+
+    env_id: str
+    steps: int
+    n_envs: int
+    trpo: dict[str, Any]
+    normalize: bool = False  # VecNormalize observations (never rewards: AIRL replaces them)
+    airl: dict[str, Any] | None = None  # AIRLCallback keyword arguments
+    reward: Path | None = None  # train on LearnedRewardWrapper(env, reward)
+    reward_out: Path | None = None  # with airl: save the learned reward here when done
+    checkpoints: int = 10
+    progress: bool = True
+    callbacks: list[BaseCallback] = field(default_factory=list)  # extra, e.g. a test's
+
+
+@dataclass
+class Trained:
+    """A trained model acting on raw observations (it applies its own normalisation)."""
+
+    model: TRPO
+    vec_normalize: VecNormalize | None
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        if self.vec_normalize is not None:
+            obs = np.asarray(self.vec_normalize.normalize_obs(obs))
+        return self.model.predict(obs, deterministic=deterministic)
+
+
+class Checkpointer(BaseCallback):
+    """Every ``every`` steps, at a rollout start: AIRL state, obs statistics, then the model."""
+
+    def __init__(self, directory: Path, every: int, airl: AIRLCallback | None) -> None:
+        super().__init__()
+        self.directory, self.every, self.airl, self.last = directory, every, airl, 0
+
+    def _init_callback(self) -> None:
+        self.last = self.model.num_timesteps
+
+    def _on_rollout_start(self) -> None:
+        if self.model.num_timesteps - self.last >= self.every:
+            self.save()
+
+    def _on_step(self) -> bool:
+        return True
+
+    def save(self) -> None:
+        steps, d = self.model.num_timesteps, self.directory
+        if self.airl is not None:
+            self.airl.save_checkpoint(d / f"airl-{steps}.pt")
+        rms = getattr(self.model.get_vec_normalize_env(), "obs_rms", None)
+        if rms is not None:  # an .npz, not VecNormalize.save: nothing pickled to read back
+            buffer = io.BytesIO()
+            np.savez(buffer, mean=rms.mean, var=rms.var, count=np.asarray(rms.count))
+            atomic_write_bytes(d / f"vecnorm-{steps}.npz", buffer.getvalue())
+        self.model.save(d / "model.tmp.zip")
+        os.replace(d / "model.tmp.zip", d / "model.zip")  # written last: it names the step
+        for stale in [*d.glob("airl-*.pt"), *d.glob("vecnorm-*.npz")]:
+            if stale.stem.rsplit("-", 1)[-1] != str(steps):
+                stale.unlink()
+        self.last = steps
+
+
+class CurveRecorder(BaseCallback):
+    """At each rollout end, append (env steps, mean true return, episodes) to a CSV.
+
+    The mean is over the episodes that ended in this rollout: the newest entries of
+    ``model.ep_info_buffer``, where SB3's Monitor (below any reward wrapper) puts the true
+    return. Averaging the whole 100-episode buffer instead would make the curve lag.
+    """
+
+    def __init__(self, path: Path) -> None:
+        super().__init__()
+        self.path, self.ended = path, 0
+
+    def _init_callback(self) -> None:
+        # Rows logged after the checkpoint we resume from will be logged again: drop them.
+        keep = [row for row in read_curve(self.path) if row[0] <= self.model.num_timesteps]
+        lines = "".join(f"{s},{r!r},{n}\n" for s, r, n in keep)
+        atomic_write_bytes(self.path, (CURVE_HEADER + lines).encode())
+
+    def _on_step(self) -> bool:
+        self.ended += sum("episode" in info for info in self.locals["infos"])
+        return True
+
+    def _on_rollout_end(self) -> None:
+        episodes = list(self.model.ep_info_buffer or [])[-self.ended :] if self.ended else []
+        if episodes:
+            mean = float(np.mean([ep["r"] for ep in episodes]))
+            with self.path.open("a") as handle:
+                handle.write(f"{self.model.num_timesteps},{mean!r},{len(episodes)}\n")
+        self.ended = 0
+
+
+def read_curve(path: Path) -> list[tuple[int, float, int]]:
+    """Rows of a curve CSV; a line cut short by a crash is skipped."""
+    rows = []
+    for line in path.read_text().splitlines()[1:] if path.is_file() else []:
+        try:
+            steps, ret, n = line.split(",")
+            rows.append((int(steps), float(ret), int(n)))
+        except ValueError:
+            continue
+    return rows
+
+
+def train_phase(directory: Path, phase: Phase, seed: int) -> Trained:
+    """Train, resume, or (when finished) just load one phase; returns the trained policy."""
+    directory.mkdir(parents=True, exist_ok=True)
+    saved = directory / "model.zip"
+    model = TRPO.load(saved, device="cpu") if saved.is_file() else None
+    done = 0 if model is None else model.num_timesteps
+    wrapper: Any = LearnedRewardWrapper if phase.reward is not None else None
+    env: VecEnv = make_vec_env(
+        phase.env_id,
+        n_envs=phase.n_envs,
+        seed=seed + done,  # a resumed run does not replay the first run's starts
+        wrapper_class=wrapper,
+        wrapper_kwargs={"reward": str(phase.reward)} if wrapper else None,
+    )
+    if phase.normalize:
+        env = VecNormalize(env, norm_reward=False)
+        if done:
+            with np.load(directory / f"vecnorm-{done}.npz", allow_pickle=False) as stats:
+                rms: Any = env.obs_rms
+                rms.mean, rms.var, rms.count = stats["mean"], stats["var"], float(stats["count"])
+    airl = AIRLCallback(**phase.airl) if phase.airl is not None else None
+    if model is None:
+        model = TRPO("MlpPolicy", env, seed=seed, device="cpu", **phase.trpo)
+    else:
+        model.set_env(env)
+        model.set_random_seed(seed + done)
+        if done < phase.steps:
+            if airl is not None:
+                airl.load_checkpoint(directory / f"airl-{done}.pt")
+            tqdm.write(f"resuming {directory} from {done} steps")
+    if done < phase.steps:
+        checkpointer = Checkpointer(directory, max(phase.steps // phase.checkpoints, 1), airl)
+        callbacks: list[BaseCallback] = [airl] if airl is not None else []
+        callbacks += [CurveRecorder(directory / "curve.csv"), checkpointer, *phase.callbacks]
+        model.learn(
+            phase.steps - done,
+            callback=CallbackList(callbacks),
+            reset_num_timesteps=False,
+            progress_bar=phase.progress,
+        )
+        if airl is not None and phase.reward_out is not None:
+            airl.save_reward(phase.reward_out)  # before the checkpoint that marks it done
+        checkpointer.save()
+    elif phase.reward_out is not None and not phase.reward_out.is_file():
+        raise RuntimeError(f"{directory} is finished but {phase.reward_out} is missing")
+    if isinstance(env, VecNormalize):
+        env.training = False
+        return Trained(model, env)
+    return Trained(model, None)
+
+
+# --- evaluation -------------------------------------------------------------------------------
+class RandomPolicy:
+    """Uniform random actions, with ``predict`` like an SB3 model."""
+
+    def __init__(self, space: gym.Space[Any], seed: int) -> None:
+        self.space = space
+        self.space.seed(seed)
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[Any, None]:
+        return self.space.sample(), None
+
+
+def true_return(policy: Any, env_id: str, episodes: int, seed: int) -> tuple[float, float]:
+    """Mean and std over ``episodes`` of the undiscounted true return, deterministic actions."""
+    env, returns = gym.make(env_id), []
+    for i in range(episodes):
+        # Evaluation starts are seeded apart from every training seed.
+        obs, _ = env.reset(seed=10_000 + 1000 * seed + i)
+        total, over = 0.0, False
+        while not over:
+            action, _ = policy.predict(obs, deterministic=True)
+            obs, reward, terminated, truncated, _ = env.step(action)
+            total, over = total + float(reward), terminated or truncated
+        returns.append(total)
+    env.close()
+    return float(np.mean(returns)), float(np.std(returns))
+
+
+# --- the (method, seed) grid ------------------------------------------------------------------
+class Grid:
+    """The runs of one work directory: finished records in ``results.json``, settings fixed."""
+
+    def __init__(self, workdir: Path | None, name: str, settings: Mapping[str, Any]) -> None:
+        self.settings = json.loads(json.dumps(settings, default=str))
+        digest = hashlib.sha256(json.dumps(self.settings, sort_keys=True).encode()).hexdigest()
+        # Other settings get another default directory, so they never share checkpoints.
+        self.workdir = workdir or Path("runs/benchmarks") / f"{name}-{digest[:8]}"
+        self.name, self.path = name, self.workdir / "results.json"
+        stored = self.workdir / "settings.json"
+        if stored.is_file() and json.loads(stored.read_text()) != self.settings:
+            raise SystemExit(
+                f"{self.workdir} holds runs made with other settings ({stored}); pass "
+                "another --workdir, or delete that one to start over"
+            )
+        write_json(stored, self.settings)
+        self.results: dict[str, Record] = (
+            json.loads(self.path.read_text()) if self.path.is_file() else {}
+        )
+
+    def run(
+        self, methods: Mapping[str, Callable[[int], Record]], seeds: int
+    ) -> dict[str, list[Record]]:
+        """Run each (method, seed) not finished yet; seeds outermost, so a partial grid
+        already has every method."""
+        out: dict[str, list[Record]] = {method: [] for method in methods}
+        pairs = [(method, seed) for seed in range(seeds) for method in methods]
+        with tqdm(pairs, desc=self.name, unit="run") as bar:
+            for method, seed in bar:
+                bar.set_postfix_str(f"{method} seed {seed}")
+                key = f"{method}/seed{seed}"
+                if key in self.results:
+                    tqdm.write(f"skipping {key}: finished ({self.results[key]['return']:.2f})")
+                else:
+                    start = time.perf_counter()
+                    set_random_seed(seed)
+                    record = methods[method](seed)
+                    self.results[key] = record | {"wall_s": round(time.perf_counter() - start)}
+                    write_json(self.path, self.results)
+                out[method].append(self.results[key])
+        return out
+
+
+def summarize(records: Mapping[str, list[Record]], low: float, high: float) -> dict[str, Record]:
+    """Per method: mean and std (ddof 0) over seeds, (R − low) / (high − low), seeds, steps."""
+    summary = {}
+    for method, rows in records.items():
+        returns = [float(row["return"]) for row in rows]
+        mean = float(np.mean(returns))
+        summary[method] = {
+            "mean": mean,
+            "std": float(np.std(returns)),
+            "normalized": (mean - low) / (high - low) if high != low else None,
+            "seeds": len(returns),
+            "steps": int(rows[0]["steps"]),
+            "per_seed": returns,
+        }
+    return summary
+
+
+Panel = tuple[str, Sequence[tuple[str, str]], Mapping[str, float]]  # title, (method, phase)s
+
+
+def report(
+    grid: Grid,
+    summary: dict[str, Record],
+    out: Path,
+    command: str,
+    panels: Sequence[Panel],
+    seeds: int,
+) -> None:
+    """Write OUT/<name>.json, <name>_settings.json, <name>_curves.csv/.png, print a table."""
+    write_json(out / f"{grid.name}.json", summary)
+    packages = ("airl-wrappers", "stable-baselines3", "sb3-contrib", "gymnasium", "torch")
+    info = {"command": command, "settings": grid.settings, "workdir": str(grid.workdir)}
+    info["runs"] = dict(sorted(grid.results.items()))
+    info["versions"] = {p: version(p) for p in packages} | {"python": platform.python_version()}
+    write_json(out / f"{grid.name}_settings.json", info)
+    rows = []
+    for method in summary:
+        for seed in range(seeds):
+            for path in sorted((grid.workdir / method / f"seed{seed}").glob("*/curve.csv")):
+                for steps, ret, n in read_curve(path):
+                    rows.append([method, seed, path.parent.name, steps, ret, n])
+    buffer = io.StringIO()
+    header = ["method", "seed", "phase", "steps", "return", "episodes"]
+    csv.writer(buffer).writerows([header, *rows])
+    atomic_write_bytes(out / f"{grid.name}_curves.csv", buffer.getvalue().encode())
+    plot_curves(rows, out / f"{grid.name}_curves.png", panels)
+    print(f"\n{grid.name}: true return, {seeds} seed(s) -> {out / grid.name}.json")
+    for method, row in summary.items():
+        norm = "n/a" if row["normalized"] is None else f"{row['normalized']:.3f}"
+        print(f"  {method:18s} {row['mean']:10.2f} ± {row['std']:8.2f}   normalized {norm}")
+
+
+def plot_curves(rows: Sequence[Sequence[Any]], path: Path, panels: Sequence[Panel]) -> None:
+    """One panel per (title, [(method, phase)], {label: level}): mean ± std over seeds."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib is missing (pip install '.[plot]'): no figure written")
+        return
+    # One colour per method in every panel; a level's colour is that of its label's first word.
+    names = [m.split()[0] for _, series, levels in panels for m in [*dict(series), *levels]]
+    colour = {name: f"C{i}" for i, name in enumerate(dict.fromkeys(names))}
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4), squeeze=False)
+    for ax, (title, series, levels) in zip(axes[0], panels, strict=True):
+        for method, phase in series:
+            runs: dict[int, list[tuple[int, float]]] = {}
+            for m, seed, p, steps, ret, _ in rows:
+                if (m, p) == (method, phase):
+                    runs.setdefault(seed, []).append((steps, ret))
+            if runs:
+                # Seeds may log at different steps: put all on the shortest run's steps.
+                x = np.array([s for s, _ in min(runs.values(), key=lambda r: r[-1][0])], float)
+                ys = np.stack([np.interp(x, *np.array(run).T) for run in runs.values()])
+                mean, std = ys.mean(0), ys.std(0)
+                marker = "." if len(x) < 30 else None  # a short run is a few points
+                style = {"color": colour[method]}
+                ax.plot(x, mean, marker=marker, label=f"{method} ({len(runs)})", **style)
+                ax.fill_between(x, mean - std, mean + std, alpha=0.2, **style)
+        for label, level in levels.items():
+            ax.axhline(level, ls="--", lw=1, color=colour[label.split()[0]], label=label)
+        ax.set(title=title, xlabel="env steps", ylabel="true return of training episodes")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8, title="method (seeds); dashed: final score", title_fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

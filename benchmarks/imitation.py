@@ -1,0 +1,185 @@
+"""Table 2 of the AIRL paper: AIRL and GAIL as imitation learners on the shipped demonstrations.
+
+    python -m benchmarks.imitation --env HalfCheetah-v5 --seeds 3
+    python -m benchmarks.imitation --env Pendulum-v1 --seeds 3 --policy-reward f
+
+Methods ``airl_state_only``, ``airl_state_action`` and ``gail`` each train TRPO + AIRLCallback
+on the env's shipped demonstrations, and are scored by the TRUE return of the final policy
+(deterministic actions, ``--eval-episodes`` episodes). ``expert`` and ``random`` are the
+manifest's demonstration and random-policy returns (``benchmarks/train_experts.py``), and
+normalized = (R − R_random) / (R_expert − R_random). Writes
+``OUT/imitation_<env id, / as __>.json``, the settings beside it, the learning curves (CSV) and
+their figure (PNG); reruns skip finished (method, seed) pairs and resume the rest.
+
+Defaults per env (``ENVS`` below; --steps, --policy-reward, --entropy-weight and --g-hidden
+override them). They are the paper's where it gives them: Alg. 1's policy reward f − α log π,
+a linear g (App. D), α and the TRPO batch of App. D. The paper gives no budget and no α for
+Pendulum (α = 1 is Alg. 1's log D − log(1 − D)).
+
+==============  ======  =====  ===  ======  ==============================================
+env             steps   batch  α    g       notes
+==============  ======  =====  ===  ======  ==============================================
+Pendulum-v1     200k    2000   1.0  linear  quickstart's TRPO (γ 0.9, gSDE); ~2 min a run.
+                                            docs/results.md: with "f" TRPO made no progress
+                                            here; ``--policy-reward g --entropy-weight 0.1
+                                            --g-hidden 32,32`` imitated best (−194)
+HalfCheetah-v5  1M      10000  0.1  linear  ~15 min a run, ~2.5 h for 3 seeds × 3 methods
+Swimmer-v5      1M      10000  0.1  linear  γ 0.9999, as its expert needed
+Ant-v5          1M      10000  0.1  linear  Ant-v5 ends episodes early: the callback warns
+                                            that the reward's offset acts as a survival bonus
+==============  ======  =====  ===  ======  ==============================================
+
+Batch is TRPO steps per update (``n_steps`` × envs); on MuJoCo 1M steps is 100 updates, what
+2 cores run in a few hours. Times are for 2 cores shared with other training (~1000-1200
+steps/s per run). MuJoCo policies see VecNormalize'd observations (the reward model normalises
+its own), as SB3/rl-zoo3's TRPO needs there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+import torch
+
+from airl_wrappers.data import demos_path, manifest
+from benchmarks.common import (
+    MUJOCO_TRPO,
+    POLICY_KWARGS,
+    Grid,
+    Phase,
+    Record,
+    add_common_flags,
+    positive_int,
+    report,
+    summarize,
+    train_phase,
+    true_return,
+    with_n_steps,
+)
+
+
+@dataclass
+class EnvConfig:
+    """Budget and hyper-parameters of one imitation benchmark."""
+
+    steps: int
+    n_envs: int
+    trpo: dict[str, Any]
+    entropy_weight: float
+    policy_reward: str
+    g_hidden: tuple[int, ...]
+    normalize: bool
+
+
+# examples/quickstart.py's TRPO for Pendulum (γ 0.9, gSDE), at App. D's batch of 2000.
+PENDULUM_TRPO: dict[str, Any] = {
+    "n_steps": 500,
+    "batch_size": 500,
+    "gamma": 0.9,
+    "gae_lambda": 0.95,
+    "use_sde": True,
+    "sde_sample_freq": 4,
+    "learning_rate": 1e-3,
+    "n_critic_updates": 10,
+    "target_kl": 0.05,
+    "policy_kwargs": POLICY_KWARGS,
+}
+ENVS: dict[str, EnvConfig] = {
+    "Pendulum-v1": EnvConfig(200_000, 4, PENDULUM_TRPO, 1.0, "f", (), False),
+    "HalfCheetah-v5": EnvConfig(1_000_000, 1, MUJOCO_TRPO, 0.1, "f", (), True),
+    "Swimmer-v5": EnvConfig(1_000_000, 1, MUJOCO_TRPO | {"gamma": 0.9999}, 0.1, "f", (), True),
+    "Ant-v5": EnvConfig(1_000_000, 1, MUJOCO_TRPO, 0.1, "f", (), True),
+}
+METHODS = ("airl_state_only", "airl_state_action", "gail")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.imitation",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Defaults per env: "
+        + "; ".join(
+            f"{env}: {c.steps} steps, alpha {c.entropy_weight}, policy reward {c.policy_reward}"
+            for env, c in ENVS.items()
+        ),
+    )
+    parser.add_argument("--env", required=True, choices=sorted(ENVS))
+    parser.add_argument("--seeds", type=positive_int, default=3, help="seeds 0..N-1")
+    parser.add_argument("--steps", type=positive_int, help="TRPO steps per run")
+    parser.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
+    add_common_flags(parser)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    config = replace(ENVS[args.env])
+    for name in ("steps", "policy_reward", "entropy_weight", "g_hidden"):
+        if getattr(args, name) is not None:
+            setattr(config, name, getattr(args, name))
+    config.trpo = with_n_steps(config.trpo, args.n_steps, config.n_envs)
+    try:
+        demos = demos_path(args.env)  # fail before any training, naming the fix
+        ref = manifest()[args.env]
+    except (FileNotFoundError, KeyError) as err:
+        parser.error(f"{err}" if isinstance(err, FileNotFoundError) else f"{err} not in manifest")
+    settings = asdict(config) | {"env": args.env, "eval_episodes": args.eval_episodes}
+    torch.set_num_threads(args.threads)  # tiny networks: more threads only contend
+    grid = Grid(args.workdir, f"imitation_{args.env.replace('/', '__')}", settings)
+
+    def method(key: str, **airl: Any) -> Callable[[int], Record]:
+        def run(seed: int) -> Record:
+            airl_kwargs = airl | {"demonstrations": str(demos), "seed": seed}
+            airl_kwargs |= {"entropy_weight": config.entropy_weight, "replay_iterations": 20}
+            phase = Phase(
+                args.env,
+                config.steps,
+                config.n_envs,
+                config.trpo,
+                normalize=config.normalize,
+                airl=airl_kwargs,
+                checkpoints=args.checkpoints,
+                progress=not args.no_progress,
+            )
+            policy = train_phase(grid.workdir / key / f"seed{seed}" / "train", phase, seed)
+            mean, std = true_return(policy, args.env, args.eval_episodes, seed)
+            return {"return": mean, "return_std": std, "steps": config.steps}
+
+        return run
+
+    airl = {"policy_reward": config.policy_reward, "g_hidden": config.g_hidden}
+    methods = {
+        "airl_state_only": method("airl_state_only", state_only=True, **airl),
+        "airl_state_action": method("airl_state_action", state_only=False, **airl),
+        "gail": method("gail", discriminator="gail"),
+    }
+    records = grid.run({key: methods[key] for key in METHODS if key in args.methods}, args.seeds)
+    low, high = float(ref["random_return_mean"]), float(ref["demo_return_mean"])
+    summary = summarize(records, low, high)
+    series = [(key, "train") for key in records]
+    for key, which in (("expert", "demo"), ("random", "random")):
+        mean = float(ref[f"{which}_return_mean"])
+        summary[key] = {
+            "mean": mean,
+            "std": float(ref[f"{which}_return_std"]),  # over the manifest's episodes, not seeds
+            "normalized": (mean - low) / (high - low),
+            "seeds": 0,
+            "steps": int(ref.get("expert_steps", 0)) if key == "expert" else 0,  # its training
+            "per_seed": [],
+            "source": "manifest",
+        }
+    levels = {"expert (demonstrations)": high, "random": low}
+    command = "python -m benchmarks.imitation " + " ".join(sys.argv[1:] if argv is None else argv)
+    panels = [(f"imitation on {args.env}", series, levels)]
+    report(grid, summary, args.out, command, panels, args.seeds)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,239 @@
+"""Table 1 of the AIRL paper: learn a reward in one environment, re-optimise it in another.
+
+    python -m benchmarks.transfer --task pointmaze --seeds 5
+    python -m benchmarks.transfer --task ant --seeds 5 --steps 500000 --transfer-steps 500000
+
+Methods, each scored by the TRUE return of its final policy on the test env (deterministic
+actions, ``--eval-episodes`` episodes):
+
+- ``airl_state_only`` / ``airl_state_action``: TRPO + AIRLCallback on the training env with the
+  shipped demonstrations; save the reward; a fresh TRPO on LearnedRewardWrapper(test env).
+- ``gail``: TRPO + AIRLCallback(discriminator="gail") on the training env; that policy is run
+  on the test env as it is (GAIL learns no reward to transfer).
+- ``oracle``: TRPO on the test env's true reward, with the re-optimisation budget.
+- ``random``: uniform random actions on the test env.
+
+Defaults (``TASKS`` below) are the paper's where it gives them: Alg. 1's policy reward
+f − α log π, a linear g, α = 1.0 on the point mass and 0.1 on the ant, and TRPO batches of
+10000 on the ant (App. D). On Pendulum, docs/results.md found that TRPO made no progress on f
+while g − α log π gave a reward that re-optimises (with α = 1); ``--policy-reward g`` (and
+``--entropy-weight``, ``--g-hidden``) try that here.
+
+normalized = (R − R_random) / (R_oracle − R_random). Nothing is selected or tuned on the test
+env: every setting below is fixed before it is seen. Writes ``OUT/transfer_<task>.json``, the
+settings beside it, the learning curves (CSV) and a figure of them (PNG). Runs checkpoint under
+``--workdir``; rerunning the same command skips finished (method, seed) pairs and resumes the
+others from their last checkpoint.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+import airl_wrappers.envs  # noqa: F401  (registers the maze and ant envs)
+from airl_wrappers.data import demos_path
+from benchmarks.common import (
+    MUJOCO_TRPO,
+    POLICY_KWARGS,
+    Grid,
+    Panel,
+    Phase,
+    RandomPolicy,
+    Record,
+    add_common_flags,
+    positive_int,
+    report,
+    summarize,
+    train_phase,
+    true_return,
+    with_n_steps,
+)
+
+
+@dataclass
+class Task:
+    """Train/test env pair and its defaults (App. D where the paper gives them)."""
+
+    train_id: str
+    test_id: str
+    steps: int  # AIRL / GAIL budget on the training env
+    transfer_steps: int  # re-optimisation and oracle budget on the test env
+    n_envs: int
+    trpo: dict[str, Any]
+    entropy_weight: float  # App. D: 1.0 point mass, 0.1 ant
+    normalize: bool  # VecNormalize observations for the policies
+    policy_reward: str = "f"  # Alg. 1's f − α log π; see --policy-reward
+    g_hidden: tuple[int, ...] = ()  # App. D: linear g
+
+
+TASKS: dict[str, Task] = {
+    # 4 × 512 steps per update and 300k steps: what trained the shipped maze expert
+    # (benchmarks/train_experts.py) to −4.1. 1.8M steps a seed: about 2 h for 5 seeds on
+    # 2 cores shared with other training (~1400 steps/s).
+    "pointmaze": Task(
+        "airl_wrappers/PointMazeTrain-v0",
+        "airl_wrappers/PointMazeTest-v0",
+        steps=300_000,
+        transfer_steps=300_000,
+        n_envs=4,
+        trpo={"n_steps": 512, "gamma": 0.99, "policy_kwargs": POLICY_KWARGS},
+        entropy_weight=1.0,
+        normalize=False,
+    ),
+    # App. D's TRPO batch of 10000 steps; 1M steps per phase is 100 updates. 6M steps a seed:
+    # about 8 h for 5 seeds at ~1000 steps/s (--steps/--transfer-steps shorten it).
+    "ant": Task(
+        "airl_wrappers/Ant-v0",
+        "airl_wrappers/DisabledAnt-v0",
+        steps=1_000_000,
+        transfer_steps=1_000_000,
+        n_envs=1,
+        trpo=MUJOCO_TRPO,
+        entropy_weight=0.1,
+        normalize=True,
+    ),
+}
+METHODS = ("airl_state_only", "airl_state_action", "gail", "oracle", "random")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.transfer",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Defaults per task: "
+        + "; ".join(
+            f"{name}: {t.steps} + {t.transfer_steps} steps, alpha {t.entropy_weight}"
+            for name, t in TASKS.items()
+        ),
+    )
+    parser.add_argument("--task", required=True, choices=sorted(TASKS))
+    parser.add_argument("--seeds", type=positive_int, default=5, help="seeds 0..N-1")
+    parser.add_argument("--steps", type=positive_int, help="AIRL/GAIL steps on the train env")
+    parser.add_argument(
+        "--transfer-steps", type=positive_int, help="re-optimisation and oracle steps"
+    )
+    parser.add_argument(
+        "--methods",
+        nargs="+",
+        choices=METHODS,
+        default=list(METHODS),
+        help="oracle and random always run: they are the ends of the normalised scale",
+    )
+    add_common_flags(parser)
+    return parser
+
+
+def settings_of(args: argparse.Namespace) -> tuple[Task, dict[str, Any]]:
+    """The task with the flags applied, and everything that changes a run's result (not which
+    methods, or how many seeds)."""
+    task = replace(TASKS[args.task])
+    for name in ("steps", "transfer_steps", "policy_reward", "entropy_weight", "g_hidden"):
+        if getattr(args, name) is not None:
+            setattr(task, name, getattr(args, name))
+    task.trpo = with_n_steps(task.trpo, args.n_steps, task.n_envs)
+    settings = asdict(task) | {"task": args.task, "eval_episodes": args.eval_episodes}
+    return task, json.loads(json.dumps(settings, default=str))
+
+
+def make_methods(
+    task: Task, workdir: Path, args: argparse.Namespace
+) -> dict[str, Callable[[int], Record]]:
+    """The benchmark's methods, each ``seed -> result record``."""
+    common: dict[str, Any] = {"n_envs": task.n_envs, "trpo": task.trpo, "normalize": task.normalize}
+    common |= {"checkpoints": args.checkpoints, "progress": not args.no_progress}
+    episodes = args.eval_episodes
+
+    def irl(method: str, seed: int, **airl: Any) -> Any:
+        run = workdir / method / f"seed{seed}"
+        airl |= {"demonstrations": str(demos_path(task.train_id)), "seed": seed}
+        airl |= {"entropy_weight": task.entropy_weight, "replay_iterations": 20}
+        phase = Phase(task.train_id, task.steps, airl=airl, **common)
+        if airl.get("discriminator") != "gail":
+            phase.reward_out = run / "reward.airl"
+        policy = train_phase(run / "irl", phase, seed)
+        train_mean, _ = true_return(policy, task.train_id, episodes, seed)
+        return policy, run, train_mean
+
+    def airl(state_only: bool) -> Callable[[int], Record]:
+        method = "airl_state_only" if state_only else "airl_state_action"
+
+        def run_method(seed: int) -> Record:
+            _, run, train_mean = irl(
+                method,
+                seed,
+                state_only=state_only,
+                policy_reward=task.policy_reward,
+                g_hidden=task.g_hidden,
+            )
+            reopt = Phase(task.test_id, task.transfer_steps, reward=run / "reward.airl", **common)
+            policy = train_phase(run / "reopt", reopt, seed + 1)  # fresh policy, other seed
+            mean, std = true_return(policy, task.test_id, episodes, seed)
+            steps = task.steps + task.transfer_steps
+            return {"return": mean, "return_std": std, "train_return": train_mean, "steps": steps}
+
+        return run_method
+
+    def gail(seed: int) -> Record:
+        policy, _, train_mean = irl("gail", seed, discriminator="gail")
+        mean, std = true_return(policy, task.test_id, episodes, seed)
+        return {"return": mean, "return_std": std, "train_return": train_mean, "steps": task.steps}
+
+    def oracle(seed: int) -> Record:
+        phase = Phase(task.test_id, task.transfer_steps, **common)
+        policy = train_phase(workdir / "oracle" / f"seed{seed}" / "rl", phase, seed)
+        mean, std = true_return(policy, task.test_id, episodes, seed)
+        return {"return": mean, "return_std": std, "steps": task.transfer_steps}
+
+    def random(seed: int) -> Record:
+        policy = RandomPolicy(gym.make(task.test_id).action_space, seed)
+        mean, std = true_return(policy, task.test_id, episodes, seed)
+        return {"return": mean, "return_std": std, "steps": 0}
+
+    methods = {"airl_state_only": airl(True), "airl_state_action": airl(False)}
+    methods |= {"gail": gail, "oracle": oracle, "random": random}
+    return {name: methods[name] for name in METHODS if name in args.methods}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    task, settings = settings_of(args)
+    if set(args.methods) & {"airl_state_only", "airl_state_action", "gail"}:
+        try:
+            demos_path(task.train_id)  # fail before any training, naming the fix
+        except FileNotFoundError as err:
+            parser.error(str(err))
+    args.methods = list(dict.fromkeys([*args.methods, "oracle", "random"]))  # the scale's ends
+    torch.set_num_threads(args.threads)  # tiny networks: more threads only contend
+    grid = Grid(args.workdir, f"transfer_{args.task}", settings)
+    records = grid.run(make_methods(task, grid.workdir, args), args.seeds)
+    low = float(np.mean([row["return"] for row in records["random"]]))
+    high = float(np.mean([row["return"] for row in records["oracle"]]))
+    summary = summarize(records, low, high)
+    irl = [(m, "irl") for m in ("airl_state_only", "airl_state_action", "gail") if m in records]
+    test = [(m, "reopt") for m in ("airl_state_only", "airl_state_action") if m in records]
+    levels = {"random": low}
+    if "gail" in summary:
+        levels["gail (policy transfer)"] = summary["gail"]["mean"]
+    panels: list[Panel] = [
+        (f"IRL on {task.train_id}", irl, {}),
+        (f"re-optimised on {task.test_id}", [*test, ("oracle", "rl")], levels),
+    ]
+    command = "python -m benchmarks.transfer " + " ".join(sys.argv[1:] if argv is None else argv)
+    report(grid, summary, args.out, command, panels, args.seeds)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

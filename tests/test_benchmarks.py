@@ -1,0 +1,168 @@
+"""The benchmark entry points: arguments, resuming, and a tiny end-to-end run of each."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import pytest
+from stable_baselines3.common.callbacks import BaseCallback
+
+import airl_wrappers.data
+from airl_wrappers.data import demos_path
+from benchmarks import imitation, transfer
+from benchmarks.common import Phase, read_curve, train_phase
+
+SUMMARY_KEYS = {"mean", "std", "normalized", "seeds", "steps"}
+
+
+@pytest.mark.parametrize(
+    ("main", "flags"),
+    [(transfer.main, ["--transfer-steps", "--policy-reward"]), (imitation.main, ["--env"])],
+)
+def test_help(main: Any, flags: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--help"])
+    assert exit_info.value.code == 0
+    text = capsys.readouterr().out
+    assert all(flag in text for flag in [*flags, "--entropy-weight", "--seeds"])
+
+
+@pytest.mark.parametrize(
+    ("main", "argv"),
+    [
+        (transfer.main, ["--task", "maze"]),
+        (transfer.main, ["--task", "pointmaze", "--seeds", "0"]),
+        (transfer.main, ["--task", "pointmaze", "--g-hidden", "a,b"]),
+        (transfer.main, ["--task", "pointmaze", "--methods", "gan_gcl"]),
+        (imitation.main, ["--env", "CartPole-v1"]),
+        (imitation.main, ["--env", "Pendulum-v1", "--steps", "-5"]),
+        (imitation.main, ["--env", "Pendulum-v1", "--policy-reward", "h"]),
+    ],
+)
+def test_bad_arguments_exit_2(main: Any, argv: list[str]) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+
+
+@pytest.mark.parametrize(
+    ("main", "argv", "env_id"),
+    [
+        (imitation.main, ["--env", "HalfCheetah-v5"], "HalfCheetah-v5"),
+        (transfer.main, ["--task", "ant"], "airl_wrappers/Ant-v0"),
+    ],
+)
+def test_missing_demos_name_the_command_that_makes_them(
+    main: Any,
+    argv: list[str],
+    env_id: str,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    # An empty demos directory, whatever the experts being trained have shipped by now.
+    monkeypatch.setattr(airl_wrappers.data, "DEMOS_DIR", tmp_path)
+    monkeypatch.setattr(airl_wrappers.data, "MANIFEST", tmp_path / "manifest.json")
+    with pytest.raises(SystemExit) as exit_info:
+        main([*argv, "--workdir", str(tmp_path / "work")])
+    assert exit_info.value.code == 2
+    assert f"python -m benchmarks.train_experts --env {env_id}" in capsys.readouterr().err
+    assert not (tmp_path / "work").exists()  # failed before any training
+
+
+class Interrupted(Exception):
+    pass
+
+
+class Crash(BaseCallback):
+    """Raise once training passes ``at`` steps: an interrupted run."""
+
+    def __init__(self, at: int) -> None:
+        super().__init__()
+        self.at = at
+
+    def _on_step(self) -> bool:
+        if self.model.num_timesteps > self.at:
+            raise Interrupted
+        return True
+
+
+def test_interrupted_phase_resumes_from_its_last_checkpoint(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    airl = {"demonstrations": str(demos_path("Pendulum-v1")), "seed": 0, "disc_updates": 2}
+    trpo = {"n_steps": 256, "batch_size": 256, "n_critic_updates": 2}
+
+    def phase(*callbacks: BaseCallback) -> Phase:
+        return Phase("Pendulum-v1", 1024, 1, trpo, airl=airl, reward_out=tmp_path / "r.airl",
+                     checkpoints=4, progress=False, callbacks=list(callbacks))  # fmt: skip
+
+    with pytest.raises(Interrupted):
+        train_phase(tmp_path / "run", phase(Crash(at=600)), seed=0)  # in the third rollout
+    files = sorted(p.name for p in (tmp_path / "run").iterdir())
+    assert files == ["airl-512.pt", "curve.csv", "model.zip"]
+    assert not (tmp_path / "r.airl").exists()
+    trained = train_phase(tmp_path / "run", phase(), seed=0)
+    assert "from 512 steps" in capsys.readouterr().out
+    assert trained.model.num_timesteps == 1024
+    assert [row[0] for row in read_curve(tmp_path / "run" / "curve.csv")] == [256, 512, 768, 1024]
+    assert (tmp_path / "run" / "airl-1024.pt").is_file()
+    assert not (tmp_path / "run" / "airl-512.pt").exists()
+    assert (tmp_path / "r.airl").is_file()
+    mtime = (tmp_path / "run" / "model.zip").stat().st_mtime_ns
+    train_phase(tmp_path / "run", phase(), seed=0)  # finished: loads, trains nothing
+    assert (tmp_path / "run" / "model.zip").stat().st_mtime_ns == mtime
+
+
+def check_outputs(out: Path, name: str, methods: set[str]) -> dict[str, Any]:
+    summary = json.loads((out / f"{name}.json").read_text())
+    assert set(summary) == methods
+    for row in summary.values():
+        assert set(row) >= SUMMARY_KEYS
+        assert all(math.isfinite(row[key]) for key in ("mean", "std", "normalized"))
+    assert (out / f"{name}_settings.json").is_file()
+    assert (out / f"{name}_curves.csv").read_text().startswith("method,seed,phase,steps")
+    assert (out / f"{name}_curves.png").stat().st_size > 1000
+    return summary
+
+
+def run_twice(main: Any, argv: list[str], tmp_path: Path, capsys: Any) -> tuple[str, str]:
+    """Run ``main`` twice into tmp_path; return both outputs (stdout + stderr)."""
+    argv = [*argv, "--seeds", "1", "--eval-episodes", "2", "--no-progress"]
+    argv += ["--out", str(tmp_path / "out"), "--workdir", str(tmp_path / "work")]
+    outputs = []
+    for _ in range(2):
+        assert main(argv) == 0
+        captured = capsys.readouterr()
+        outputs.append(captured.out + captured.err)
+    return outputs[0], outputs[1]
+
+
+@pytest.mark.slow
+def test_transfer_pointmaze_smoke_and_rerun(tmp_path: Path, capsys: Any) -> None:
+    argv = ["--task", "pointmaze", "--steps", "2048", "--transfer-steps", "2048"]
+    first, second = run_twice(transfer.main, argv, tmp_path, capsys)
+    methods = set(transfer.METHODS)
+    summary = check_outputs(tmp_path / "out", "transfer_pointmaze", methods)
+    assert summary["oracle"]["normalized"] == 1.0 and summary["random"]["normalized"] == 0.0
+    assert summary["airl_state_only"]["steps"] == 4096
+    assert "skipping" not in first
+    assert all(f"skipping {m}/seed0: finished" in second for m in methods)
+    assert (tmp_path / "work" / "airl_state_only" / "seed0" / "reward.airl").is_file()
+    rerun = json.loads((tmp_path / "out" / "transfer_pointmaze.json").read_text())
+    assert rerun == summary
+
+
+@pytest.mark.slow
+def test_imitation_pendulum_smoke_and_rerun(tmp_path: Path, capsys: Any) -> None:
+    argv = ["--env", "Pendulum-v1", "--steps", "2000"]
+    first, second = run_twice(imitation.main, argv, tmp_path, capsys)
+    methods = {*imitation.METHODS, "expert", "random"}
+    summary = check_outputs(tmp_path / "out", "imitation_Pendulum-v1", methods)
+    assert summary["expert"]["normalized"] == 1.0 and summary["random"]["normalized"] == 0.0
+    assert summary["gail"]["steps"] == 2000 and summary["gail"]["seeds"] == 1
+    assert "skipping" not in first
+    assert all(f"skipping {m}/seed0: finished" in second for m in imitation.METHODS)
