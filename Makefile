@@ -5,12 +5,12 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 PYTEST_ARGS ?=
 
-.PHONY: install demo test test-all smoke lint dist clean
+.PHONY: install demo test test-all smoke lint docs dist clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -c constraints.txt -e ".[dev,mujoco,plot]"
+	$(PY) -m pip install -q -c constraints.txt -e ".[dev,mujoco,plot,docs]"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -34,9 +34,13 @@ lint: $(STAMP)
 	$(PY) -m ruff format --check airl_wrappers tests examples benchmarks
 	$(PY) -m mypy
 
+# The docs site, warnings as errors (mkdocs.yml sets strict).
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir site
+
 dist: $(STAMP)
 	rm -rf dist
 	$(PY) -m build --outdir dist .
 
 clean:
-	rm -rf $(VENV) dist build *.egg-info .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) dist build site *.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -215,7 +215,9 @@ class Demonstrations:
 
 
 class PredictPolicy(Protocol):
-    def predict(self, observation: Any, deterministic: bool = ...) -> tuple[Any, Any]: ...
+    # deterministic is keyword-only so SB3's predict(obs, state, episode_start, deterministic)
+    # matches.
+    def predict(self, observation: Any, *, deterministic: bool = ...) -> tuple[Any, Any]: ...
 
 
 def collect_demonstrations(
