@@ -70,6 +70,8 @@ class AIRLCallback(BaseCallback):
         disc_lr: Adam learning rate of the discriminator.
         disc_weight_decay: L2 penalty on g and h, for smoother rewards far from the data.
         seed: seeds the reward model's initialisation and minibatch sampling.
+        save_reward_path: where to write the reward file when training ends (handy where no
+            code runs after ``learn``, e.g. rl-zoo3's ``callback:`` entries).
     """
 
     def __init__(
@@ -90,6 +92,7 @@ class AIRLCallback(BaseCallback):
         disc_lr: float = 1e-3,
         disc_weight_decay: float = 0.0,
         seed: int | None = None,
+        save_reward_path: str | os.PathLike[str] | None = None,
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose)
@@ -113,6 +116,7 @@ class AIRLCallback(BaseCallback):
         self.disc_lr = disc_lr
         self.disc_weight_decay = disc_weight_decay
         self.seed = seed
+        self.save_reward_path = save_reward_path
         self.replay = RolloutReplay(replay_iterations)
         self.reward_net: RewardNet | GAILNet | None = None
         self.trainer: DiscriminatorTrainer | None = None
@@ -194,9 +198,12 @@ class AIRLCallback(BaseCallback):
         self.trainer = DiscriminatorTrainer(
             self.reward_net, lr=self.disc_lr, weight_decay=self.disc_weight_decay
         )
-        seed = self.seed if self.seed is not None else int(torch.randint(2**31, ()).item())
-        self.generator.manual_seed(seed)
-        if self._pending_state is not None:
+        if self._pending_state is None:
+            # Only a fresh run draws a seed: a resumed one restores its generator, and drawing
+            # from the global RNG here would shift every random stream after the resume.
+            seed = self.seed if self.seed is not None else int(torch.randint(2**31, ()).item())
+            self.generator.manual_seed(seed)
+        else:
             self._apply_state(self._pending_state)
             self._pending_state = None
 
@@ -316,6 +323,10 @@ class AIRLCallback(BaseCallback):
             for key, value in self.trainer.step(expert.rows(rows), policy.rows(rows)).items():
                 totals[key] = totals.get(key, 0.0) + value / n
         return totals
+
+    def _on_training_end(self) -> None:
+        if self.save_reward_path is not None:
+            self.save_reward(self.save_reward_path)
 
     # --- saving and resuming ---------------------------------------------------------------
     def save_reward(self, path: str | os.PathLike[str]) -> Path:

@@ -76,6 +76,13 @@ class Demonstrations:
             raise DemonstrationsError("no episodes: collect some with collect_demonstrations()")
         for i, ep in enumerate(self.episodes):
             where = f"episode {i}"
+            for name in ("obs", "acts", "rewards"):
+                arr = getattr(ep, name)
+                if arr is not None and (not isinstance(arr, np.ndarray) or arr.ndim == 0):
+                    raise DemonstrationsError(
+                        f"{where}: {name} must be a numpy array with one row per step, got "
+                        f"{type(arr).__name__}{'' if not isinstance(arr, np.ndarray) else ' 0-d'}"
+                    )
             if len(ep.acts) == 0:
                 raise DemonstrationsError(f"{where} is empty (no actions); drop it")
             if len(ep.obs) != len(ep.acts) + 1:
@@ -99,6 +106,18 @@ class Demonstrations:
                     )
             if ep.terminated and ep.truncated:
                 raise DemonstrationsError(f"{where} is marked both terminated and truncated")
+        first = self.episodes[0]
+        for i, ep in enumerate(self.episodes[1:], start=1):
+            if (ep.obs.shape[1:], ep.acts.shape[1:]) != (first.obs.shape[1:], first.acts.shape[1:]):
+                raise DemonstrationsError(
+                    f"episode {i} has observations {ep.obs.shape[1:]} and actions "
+                    f"{ep.acts.shape[1:]}, episode 0 {first.obs.shape[1:]} and "
+                    f"{first.acts.shape[1:]}; all episodes need the same shapes"
+                )
+        if len({ep.rewards is None for ep in self.episodes}) > 1:
+            raise DemonstrationsError(
+                "some episodes have rewards and some do not; give rewards for all or for none"
+            )
 
     def validate(
         self, observation_space: spaces.Space[Any], action_space: spaces.Space[Any]
@@ -152,12 +171,17 @@ class Demonstrations:
             "lengths": np.array([len(ep) for ep in self.episodes], dtype=np.int64),
             "terminated": np.array([ep.terminated for ep in self.episodes]),
             "truncated": np.array([ep.truncated for ep in self.episodes]),
-            "metadata": np.array(
-                json.dumps({"format": FILE_FORMAT, "version": FILE_VERSION, **self.metadata})
-            ),
         }
         if has_rewards:
             arrays["rewards"] = np.concatenate([ep.rewards for ep in self.episodes])
+        # Listing the members lets load() notice one lost from a damaged zip.
+        header = {
+            "format": FILE_FORMAT,
+            "version": FILE_VERSION,
+            "arrays": sorted(arrays),
+            "metadata": self.metadata,
+        }
+        arrays["metadata"] = np.array(json.dumps(header))
         buffer = io.BytesIO()
         np.savez_compressed(buffer, **arrays)  # type: ignore[arg-type]
         return atomic_write_bytes(path, buffer.getvalue())
@@ -182,9 +206,15 @@ class Demonstrations:
                 f"{path} lacks {sorted(missing)}; is it an imitation or Minari file? "
                 "Read those with airl_wrappers.load_demonstrations()"
             )
-        meta = json.loads(str(arrays["metadata"])) if "metadata" in arrays else {}
-        meta.pop("format", None)
-        meta.pop("version", None)
+        header = json.loads(str(arrays["metadata"])) if "metadata" in arrays else {}
+        lost = set(header.get("arrays", [])) - arrays.keys()
+        if lost:
+            raise DemonstrationsError(
+                f"{path} lacks {sorted(lost)}, which it was written with; the file is damaged"
+            )
+        # Files from before user metadata was nested kept it beside format and version.
+        legacy = {k: v for k, v in header.items() if k not in ("format", "version", "arrays")}
+        meta = header.get("metadata", legacy)
         lengths = arrays["lengths"].astype(np.int64)
         if (
             lengths.size == 0

@@ -14,7 +14,13 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecNormalize
 
-from airl_wrappers import AIRLCallback, AIRLError, Demonstrations, UnsupportedAlgorithmError
+from airl_wrappers import (
+    AIRLCallback,
+    AIRLError,
+    Demonstrations,
+    UnsupportedAlgorithmError,
+    load_reward,
+)
 from airl_wrappers.reward_net import GAILNet
 
 
@@ -328,3 +334,10 @@ def test_gail_baseline_trains_and_refuses_to_save_a_reward(
     resumed.init_callback(model)
     assert isinstance(resumed.reward_net, GAILNet)
     assert state["config"]["kind"] == "gail"
+
+
+def test_reward_is_saved_when_training_ends(pendulum_demos: Demonstrations, tmp_path: Any) -> None:
+    model = TRPO("MlpPolicy", make_vec_env("Pendulum-v1", n_envs=1, seed=0), n_steps=64, seed=0)
+    path = tmp_path / "end.airl"
+    learn(model, AIRLCallback(pendulum_demos, seed=0, save_reward_path=path))
+    assert load_reward(path).metadata["extra"]["rounds"] == 1
