@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -192,6 +193,11 @@ class Demonstrations:
         path = Path(path)
         if not path.is_file():
             raise DemonstrationsError(f"demonstrations file {path} does not exist")
+        if not zipfile.is_zipfile(path):
+            raise DemonstrationsError(
+                f"{path} is not an .npz (zip) file; write demonstrations with "
+                "Demonstrations.save(), or read other formats with load_demonstrations()"
+            )
         try:
             with np.load(path, allow_pickle=False) as data:
                 arrays = {k: data[k] for k in data.files}

@@ -86,6 +86,13 @@ def read_reward_file(path: str | os.PathLike[str]) -> tuple[dict[str, Any], dict
     if len(blob) < 8:
         raise _fail(path, f"only {len(blob)} bytes, the file is truncated", resave)
     header_len = struct.unpack("<Q", blob[:8])[0]
+    if not blob[8:9] == b"{":
+        # Every safetensors header is a JSON object; anything else is another kind of file.
+        raise _fail(
+            path,
+            "not an airl-wrappers reward file (no safetensors header)",
+            "Pass a file written by AIRLCallback.save_reward().",
+        )
     if header_len > len(blob) - 8:
         raise _fail(
             path,

@@ -77,7 +77,7 @@ def test_load_refuses_missing_foreign_and_pickled_files(tmp_path: Path) -> None:
     with pytest.raises(DemonstrationsError, match="not a readable"):
         Demonstrations.load(pickled)
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
-    with pytest.raises(DemonstrationsError, match="not a readable"):
+    with pytest.raises(DemonstrationsError, match=r"not an \.npz \(zip\) file"):
         Demonstrations.load(tmp_path / "junk.npz")
 
 
