@@ -34,6 +34,9 @@ nav:
       - Tabular MDP: tabular.md
       - Transfer environments: envs.md
   - Results: results.md
+  - Reliability:
+      - Scale-out and rl-zoo3: scaleout.md
+      - Bad inputs and their messages: bad_inputs.md
   - FAQ: faq.md
 
 plugins:
