@@ -136,14 +136,17 @@ def kill_after_checkpoint(out: Path, sde: bool) -> Runs:
         while True:
             assert proc.poll() is None, (out.parent / "killed.log").read_text()[-3000:]
             assert time.monotonic() < deadline, "no checkpoint in time"
+            # LATEST is written after a round's files, so reading it before the scan means
+            # the scan sees every file of that round.
+            latest = out / "LATEST"
+            done = latest.is_file() and int(latest.read_text()) >= KILL_AFTER
             for path in sorted(out.iterdir()):
                 if TEMP_NAME.match(path.name) or (path.name in seen and path.name != "LATEST"):
                     continue
                 check_complete(path)  # a half-written file would fail here
                 seen.add(path.name)
                 runs.checked.append(path.name)
-            latest = out / "LATEST"
-            if latest.is_file() and int(latest.read_text()) >= KILL_AFTER:
+            if done:
                 break
             time.sleep(0.01)
     finally:
