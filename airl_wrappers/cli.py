@@ -245,7 +245,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
 DEFAULT = " (default: %(default)s)"
 
 
-def _positive(text: str) -> int:
+def positive_int(text: str) -> int:
+    """argparse type: an integer ≥ 1."""
     value = int(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
@@ -256,7 +257,7 @@ def _run_options(p: argparse.ArgumentParser, algos: Sequence[str], progress: boo
     p.add_argument("--algo", choices=algos, default="trpo", help="SB3 algorithm" + DEFAULT)
     p.add_argument("--seed", type=int, default=0, help="seeds envs, networks, sampling" + DEFAULT)
     p.add_argument(
-        "--threads", type=_positive, help="torch threads (tiny networks: 1 is often fastest)"
+        "--threads", type=positive_int, help="torch threads (tiny networks: 1 is often fastest)"
     )
     if progress:
         bool_flag = argparse.BooleanOptionalAction
@@ -264,8 +265,10 @@ def _run_options(p: argparse.ArgumentParser, algos: Sequence[str], progress: boo
 
 
 def _learn_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--steps", type=_positive, default=200_000, help="environment steps" + DEFAULT)
-    p.add_argument("--n-envs", type=_positive, default=1, help="parallel envs" + DEFAULT)
+    p.add_argument(
+        "--steps", type=positive_int, default=200_000, help="environment steps" + DEFAULT
+    )
+    p.add_argument("--n-envs", type=positive_int, default=1, help="parallel envs" + DEFAULT)
     p.add_argument(
         "--algo-kwargs",
         default="{}",
@@ -295,7 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("model", type=Path, help="SB3 model zip")
     p.add_argument("env", help="Gymnasium env id")
     _run_options(p, tuple(ALGOS))
-    p.add_argument("--episodes", type=_positive, default=50, help="episodes to record" + DEFAULT)
+    p.add_argument("--episodes", type=positive_int, default=50, help="episodes to record" + DEFAULT)
     p.add_argument("--stochastic", action="store_true", help="sample actions, not the mean")
     p.add_argument("--out", type=Path, default=Path("demos.npz"), help="output file" + DEFAULT)
 
@@ -330,14 +333,14 @@ def build_parser() -> argparse.ArgumentParser:
     _run_options(p, tuple(ALGOS))
     _learn_options(p)
     p.add_argument(
-        "--eval-episodes", type=_positive, default=20, help="true-return episodes" + DEFAULT
+        "--eval-episodes", type=positive_int, default=20, help="true-return episodes" + DEFAULT
     )
 
     p = add("evaluate", cmd_evaluate, "score a policy on an env's true reward")
     p.add_argument("policy", type=Path, help="SB3 model zip")
     p.add_argument("env", help="Gymnasium env id")
     _run_options(p, tuple(ALGOS), progress=False)
-    p.add_argument("--episodes", type=_positive, default=20, help="episodes" + DEFAULT)
+    p.add_argument("--episodes", type=positive_int, default=20, help="episodes" + DEFAULT)
     p.add_argument("--stochastic", action="store_true", help="sample actions, not the mean")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 

@@ -40,6 +40,7 @@ from tqdm.auto import tqdm
 
 from airl_wrappers import AIRLCallback, LearnedRewardWrapper
 from airl_wrappers._io import atomic_write_bytes
+from airl_wrappers.cli import positive_int
 
 Record = dict[str, Any]  # one finished (method, seed): "return", "steps", ...
 # App. D: a two-layer, 32-unit ReLU Gaussian policy for every method (it gives no critic).
@@ -58,14 +59,6 @@ MUJOCO_TRPO: dict[str, Any] = {
     "policy_kwargs": POLICY_KWARGS,
 }
 CURVE_HEADER = "steps,return,episodes\n"
-
-
-def positive_int(text: str) -> int:
-    """argparse type: an integer ≥ 1."""
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
 
 
 def hidden_sizes(text: str) -> tuple[int, ...]:

@@ -21,10 +21,8 @@ RNG states), to show what that loses.
 from __future__ import annotations
 
 import argparse
-import os
 import pickle
 import random
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -40,26 +38,13 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from airl_wrappers import AIRLCallback
+from airl_wrappers._io import atomic_write
 from airl_wrappers.data import demos_path
 
 N_ENVS = 2
 N_STEPS = 32
 STEPS_PER_ROUND = N_ENVS * N_STEPS
 EPISODE_STEPS = 50  # episodes end (by time limit) inside rollouts, before and after a resume
-
-
-def atomic_write(path: Path, write: Callable[[Any], object]) -> None:
-    """Write to a hidden temporary file beside ``path``, fsync it, then rename it into place."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            write(handle)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def names(round_: int) -> dict[str, str]:
