@@ -106,7 +106,7 @@ EXPERTS: dict[str, ExpertConfig] = {
     # Fewer episodes where observations are wide: the shipped demos stay under 30 MB.
     "HalfCheetah-v5": ExpertConfig("ppo", 1_000_000, 1, MUJOCO_PPO, 25, normalize=True),
     "Ant-v5": ExpertConfig("ppo", 1_000_000, 1, MUJOCO_PPO, 10, normalize=True),
-    "airl_wrappers/Ant-v0": ExpertConfig("ppo", 1_000_000, 1, MUJOCO_PPO, 25, normalize=True),
+    "airl_wrappers/Ant-v0": ExpertConfig("ppo", 600_000, 1, MUJOCO_PPO, 25, normalize=True),
     # Swimmer needs a discount close to 1 (rl-zoo3 uses 0.9999).
     "Swimmer-v5": ExpertConfig(
         "trpo", 500_000, 2, {"gamma": 0.9999, "n_steps": 1024}, normalize=False
@@ -222,7 +222,9 @@ def main(argv: list[str] | None = None) -> None:
         "demo_return_std": float(returns.std()),
         "random_return_mean": rand_mean,
         "random_return_std": rand_std,
-        "command": f"python -m benchmarks.train_experts --env {args.env} --seed {args.seed}",
+        "command": f"python -m benchmarks.train_experts --env {args.env} --seed {args.seed}"
+        + (f" --steps {args.steps}" if args.steps else "")
+        + (f" --episodes {args.episodes}" if args.episodes else ""),
         "versions": {
             p: version(p)
             for p in (
