@@ -50,15 +50,21 @@ def mlp(in_dim: int, hidden: Sequence[int], out_dim: int = 1) -> nn.Sequential:
 
 
 class _Normalized(nn.Module):
-    """Observation standardisation kept inside the model, saved with it."""
+    """A network built from a config, with observation standardisation saved inside it."""
 
     obs_mean: torch.Tensor
     obs_std: torch.Tensor
 
-    def __init__(self, obs_dim: int, obs_mean: np.ndarray | None, obs_std: np.ndarray | None):
+    def __init__(
+        self,
+        config: RewardNetConfig,
+        obs_mean: np.ndarray | None = None,
+        obs_std: np.ndarray | None = None,
+    ) -> None:
         super().__init__()
-        mean = np.zeros(obs_dim) if obs_mean is None else obs_mean
-        std = np.ones(obs_dim) if obs_std is None else obs_std
+        self.config = config
+        mean = np.zeros(config.obs_dim) if obs_mean is None else obs_mean
+        std = np.ones(config.obs_dim) if obs_std is None else obs_std
         self.register_buffer("obs_mean", torch.as_tensor(mean, dtype=torch.float32).reshape(-1))
         self.register_buffer("obs_std", torch.as_tensor(std, dtype=torch.float32).reshape(-1))
 
@@ -79,8 +85,7 @@ class RewardNet(_Normalized):
         obs_mean: np.ndarray | None = None,
         obs_std: np.ndarray | None = None,
     ) -> None:
-        super().__init__(config.obs_dim, obs_mean, obs_std)
-        self.config = config
+        super().__init__(config, obs_mean, obs_std)
         g_in = config.obs_dim + (0 if config.state_only else config.act_dim)
         self.g_net = mlp(g_in, config.g_hidden)
         self.h_net = mlp(config.obs_dim, config.h_hidden)
@@ -127,8 +132,7 @@ class GAILNet(_Normalized):
         obs_mean: np.ndarray | None = None,
         obs_std: np.ndarray | None = None,
     ) -> None:
-        super().__init__(config.obs_dim, obs_mean, obs_std)
-        self.config = config
+        super().__init__(config, obs_mean, obs_std)
         self.d_net = mlp(config.obs_dim + config.act_dim, config.g_hidden)
 
     def logits(self, obs: torch.Tensor, acts: torch.Tensor) -> torch.Tensor:
