@@ -171,18 +171,10 @@ class AIRLCallback(BaseCallback):
 
     def _new_config(self) -> RewardNetConfig:
         gamma = float(self.algo.gamma if self.gamma is None else self.gamma)
+        dims = obs_dim(self.obs_space), action_dim(self.act_space)
         if self.discriminator == "gail":
-            hidden = self.g_hidden or (32, 32)
-            dims = obs_dim(self.obs_space), action_dim(self.act_space)
-            return RewardNetConfig(*dims, False, gamma, hidden, (), kind="gail")
-        return RewardNetConfig(
-            obs_dim(self.obs_space),
-            action_dim(self.act_space),
-            self.state_only,
-            gamma,
-            self.g_hidden,
-            self.h_hidden,
-        )
+            return RewardNetConfig(*dims, False, gamma, self.g_hidden or (32, 32), (), "gail")
+        return RewardNetConfig(*dims, self.state_only, gamma, self.g_hidden, self.h_hidden)
 
     def _build(self, config: RewardNetConfig) -> None:
         mean = std = None

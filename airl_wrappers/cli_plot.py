@@ -95,10 +95,15 @@ def plot_curves(runs: list[Path], out: Path) -> Path:
         axes[0, 1].legend()
     for ax in axes.flat:
         ax.xaxis.set_major_formatter(EngFormatter())  # 200 k, not 200000 run into its neighbour
+    return _save(fig, out)
+
+
+def _save(fig: Any, out: Path) -> Path:
+    """Write a finished figure to ``out`` (making its folder) and free it."""
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=120)
-    plt.close(fig)
+    _pyplot().close(fig)
     return out
 
 
@@ -153,11 +158,7 @@ def plot_reward(
         fig.colorbar(image, ax=ax)
         ax.set(title=title, xlabel="observation[0]", ylabel="observation[1]")
     fig.suptitle(f"{path.name}" + (f" on {env_id}" if env_id else ""))
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out
+    return _save(fig, out)
 
 
 def run(args: argparse.Namespace) -> int:
