@@ -16,13 +16,15 @@ from __future__ import annotations
 
 import argparse
 import csv
+import fcntl
 import hashlib
 import io
 import json
 import os
 import platform
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from importlib.metadata import version
 from pathlib import Path
@@ -312,25 +314,76 @@ class Grid:
 
     def run(
         self, methods: Mapping[str, Callable[[int], Record]], seeds: int
-    ) -> dict[str, list[Record]]:
-        """Run each (method, seed) not finished yet; seeds outermost, so a partial grid
-        already has every method."""
-        out: dict[str, list[Record]] = {method: [] for method in methods}
+    ) -> dict[str, list[Record]] | None:
+        """Run each (method, seed) that is neither finished nor being run by another live
+        process on this work directory, so the same command started once per core shares the
+        grid out. Seeds outermost, so a partial grid already has every method. None while
+        other processes still have runs going."""
         pairs = [(method, seed) for seed in range(seeds) for method in methods]
         with tqdm(pairs, desc=self.name, unit="run") as bar:
             for method, seed in bar:
                 bar.set_postfix_str(f"{method} seed {seed}")
                 key = f"{method}/seed{seed}"
-                if key in self.results:
-                    tqdm.write(f"skipping {key}: finished ({self.results[key]['return']:.2f})")
-                else:
-                    start = time.perf_counter()
-                    set_random_seed(seed)
-                    record = methods[method](seed)
-                    self.results[key] = record | {"wall_s": round(time.perf_counter() - start)}
-                    write_json(self.path, self.results)
-                out[method].append(self.results[key])
-        return out
+                if not self.claim(key):
+                    continue
+                start = time.perf_counter()
+                set_random_seed(seed)
+                record = methods[method](seed)
+                self.record(key, record | {"wall_s": round(time.perf_counter() - start)})
+        with self.locked():
+            missing = [f"{m}/seed{s}" for m, s in pairs if f"{m}/seed{s}" not in self.results]
+        if missing:
+            tqdm.write(
+                f"{len(missing)} run(s) still going in other processes: {missing}; "
+                "rerun this command when they finish to write the summary"
+            )
+            return None
+        return {
+            method: [self.results[f"{method}/seed{s}"] for s in range(seeds)] for method in methods
+        }
+
+    @contextmanager
+    def locked(self) -> Iterator[None]:
+        """Hold the work directory's lock, with ``self.results`` refreshed from disk."""
+        with open(self.workdir / "results.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            if self.path.is_file():
+                self.results |= json.loads(self.path.read_text())
+            yield
+
+    def claim(self, key: str) -> bool:
+        """Take ``key`` for this process unless it is finished or a live process has it."""
+        claim = self.workdir / key / "claim.pid"
+        with self.locked():
+            if key in self.results:
+                tqdm.write(f"skipping {key}: finished ({self.results[key]['return']:.2f})")
+                return False
+            if claim.is_file() and _alive(int(claim.read_text() or 0)):
+                tqdm.write(f"skipping {key}: process {claim.read_text()} is running it")
+                return False
+            claim.parent.mkdir(parents=True, exist_ok=True)
+            claim.write_text(str(os.getpid()))
+            return True
+
+    def record(self, key: str, record: Record) -> None:
+        """Add one finished run to ``results.json``, merged with what others finished."""
+        with self.locked():
+            self.results[key] = record
+            write_json(self.path, self.results)
+            (self.workdir / key / "claim.pid").unlink(missing_ok=True)
+
+
+def _alive(pid: int) -> bool:
+    """Whether another process with this pid runs (a claim of our own pid is stale)."""
+    if pid <= 0 or pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def summarize(records: Mapping[str, list[Record]], low: float, high: float) -> dict[str, Record]:

@@ -9,7 +9,8 @@ on the env's shipped demonstrations, and are scored by the TRUE return of the fi
 manifest's demonstration and random-policy returns (``benchmarks/train_experts.py``), and
 normalized = (R − R_random) / (R_expert − R_random). Writes
 ``OUT/imitation_<env id, / as __>.json``, the settings beside it, the learning curves (CSV) and
-their figure (PNG); reruns skip finished (method, seed) pairs and resume the rest.
+their figure (PNG); reruns skip finished (method, seed) pairs and resume the rest. Started
+once per core, the copies share the grid out; the last one to finish writes the summary.
 
 Defaults per env (``ENVS`` below; --steps, --policy-reward, --entropy-weight and --g-hidden
 override them). They are the paper's where it gives them: Alg. 1's policy reward f − α log π,
@@ -160,6 +161,8 @@ def main(argv: list[str] | None = None) -> int:
         "gail": method("gail", discriminator="gail"),
     }
     records = grid.run({key: methods[key] for key in METHODS if key in args.methods}, args.seeds)
+    if records is None:  # other processes are still running part of the grid
+        return 0
     low, high = float(ref["random_return_mean"]), float(ref["demo_return_mean"])
     summary = summarize(records, low, high)
     series = [(key, "train") for key in records]

@@ -23,7 +23,8 @@ normalized = (R − R_random) / (R_oracle − R_random). Nothing is selected or 
 env: every setting below is fixed before it is seen. Writes ``OUT/transfer_<task>.json``, the
 settings beside it, the learning curves (CSV) and a figure of them (PNG). Runs checkpoint under
 ``--workdir``; rerunning the same command skips finished (method, seed) pairs and resumes the
-others from their last checkpoint.
+others from their last checkpoint. Started once per core, the copies share the grid out (each
+takes a pair no live copy holds); the last one to finish writes the summary.
 """
 
 from __future__ import annotations
@@ -218,6 +219,8 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(args.threads)  # tiny networks: more threads only contend
     grid = Grid(args.workdir, f"transfer_{args.task}", settings)
     records = grid.run(make_methods(task, grid.workdir, args), args.seeds)
+    if records is None:  # other processes are still running part of the grid
+        return 0
     low = float(np.mean([row["return"] for row in records["random"]]))
     high = float(np.mean([row["return"] for row in records["oracle"]]))
     summary = summarize(records, low, high)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +14,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 import airl_wrappers.data
 from airl_wrappers.data import demos_path
 from benchmarks import imitation, transfer
-from benchmarks.common import Phase, read_curve, train_phase
+from benchmarks.common import Grid, Phase, read_curve, train_phase
 
 SUMMARY_KEYS = {"mean", "std", "normalized", "seeds", "steps"}
 
@@ -166,3 +167,37 @@ def test_imitation_pendulum_smoke_and_rerun(tmp_path: Path, capsys: Any) -> None
     assert summary["gail"]["steps"] == 2000 and summary["gail"]["seeds"] == 1
     assert "skipping" not in first
     assert all(f"skipping {m}/seed0: finished" in second for m in imitation.METHODS)
+
+
+def test_grid_shares_pairs_between_processes_and_merges_their_results(tmp_path: Path) -> None:
+    ran: list[str] = []
+
+    def method(name: str) -> Any:
+        def run(seed: int) -> dict[str, Any]:
+            ran.append(f"{name}/seed{seed}")
+            return {"return": float(seed), "steps": 1}
+
+        return run
+
+    methods = {"a": method("a"), "b": method("b")}
+    ours, theirs = Grid(tmp_path, "g", {"x": 1}), Grid(tmp_path, "g", {"x": 1})
+    # Another live process (our parent) holds b/seed1: we skip it and report nothing yet.
+    (tmp_path / "b" / "seed1").mkdir(parents=True)
+    (tmp_path / "b" / "seed1" / "claim.pid").write_text(str(os.getppid()))
+    assert ours.run(methods, 2) is None
+    assert ran == ["a/seed0", "b/seed0", "a/seed1"]
+    # The other process finishes it; its write keeps ours, and the grid is complete.
+    theirs.record("b/seed1", {"return": 7.0, "steps": 1})
+    assert set(json.loads((tmp_path / "results.json").read_text())) == {
+        "a/seed0",
+        "b/seed0",
+        "a/seed1",
+        "b/seed1",
+    }
+    records = ours.run(methods, 2)
+    assert records is not None and [r["return"] for r in records["b"]] == [0.0, 7.0]
+    assert len(ran) == 3  # nothing reran
+    # A claim left by a dead process is stale: the pair is taken over.
+    (tmp_path / "a" / "seed2").mkdir(parents=True)
+    (tmp_path / "a" / "seed2" / "claim.pid").write_text("999999999")
+    assert ours.run({"a": methods["a"]}, 3) is not None and ran[-1] == "a/seed2"
