@@ -13,19 +13,20 @@ actions, ``--eval-episodes`` episodes):
 - ``oracle``: TRPO on the test env's true reward, with the re-optimisation budget.
 - ``random``: uniform random actions on the test env.
 
-Defaults (``TASKS`` below) are the paper's where it gives them: Alg. 1's policy reward
-f − α log π, a linear g, α = 1.0 on the point mass and 0.1 on the ant, and TRPO batches of
-10000 on the ant (App. D). On Pendulum, docs/results.md found that TRPO made no progress on f
-while g − α log π gave a reward that re-optimises (with α = 1); ``--policy-reward g`` (and
-``--entropy-weight``, ``--g-hidden``) try that here.
+Defaults (``TASKS`` below) are the paper's where it gives them: Alg. 1's policy reward f − α
+log π, a linear g (an MLP on the point mass, see ``TASKS``), α = 1.0 on the point mass and 0.1
+on the ant, and TRPO batches of 10000 on the ant (App. D). On Pendulum, docs/results.md found
+that TRPO made no progress on f while g − α log π gave a reward that re-optimises (with α = 1);
+``--policy-reward g`` (and ``--entropy-weight``, ``--g-hidden``) try that here.
 
-normalized = (R − R_random) / (R_oracle − R_random). Nothing is selected or tuned on the test
-env: every setting below is fixed before it is seen. Writes ``OUT/transfer_<task>.json``, the
-settings beside it, the learning curves (CSV) and a figure of them (PNG). Runs checkpoint under
-``--workdir``; rerunning the same command skips finished (method, seed) pairs and resumes the
-others from their last checkpoint. Started once per core, the copies share the grid out (each
-takes a pair no live copy holds); the last one to finish writes the summary.
-"""
+normalized = (R − R_random) / (R_oracle − R_random). Nothing is selected on the test env's
+score. One exception is on record: the maze's MLP g replaced a linear g after one seed of the
+linear one had been scored (docs/results.md, "what we tried"). Writes ``OUT/transfer_<task>.json``, the
+settings beside it, the learning curves (CSV) and a figure of them (PNG); for the maze, also
+seed 0's state-only reward as a heat-map (``maze_reward.png``, like the paper's Fig. 4). Runs
+checkpoint under ``--workdir``; rerunning the same command skips finished (method, seed) pairs
+and resumes the others from their last checkpoint. Started once per core, the copies share the
+grid out (each takes a pair no live copy holds); the last one to finish writes the summary."""
 
 from __future__ import annotations
 
@@ -59,6 +60,7 @@ from benchmarks.common import (
     true_return,
     with_n_steps,
 )
+from benchmarks.maze_figure import plot_maze_reward
 
 
 @dataclass
@@ -90,6 +92,9 @@ TASKS: dict[str, Task] = {
         trpo={"n_steps": 512, "gamma": 0.99, "policy_kwargs": POLICY_KWARGS},
         entropy_weight=1.0,
         normalize=False,
+        # The maze observes (x, y) only: a linear g is a tilted plane with no maximum at the goal
+        # (docs/results.md shows the one it learns), so g gets the 32x32 MLP that h has.
+        g_hidden=(32, 32),
     ),
     # App. D's TRPO batch of 10000 steps; 1M steps per phase is 100 updates. 6M steps a seed:
     # about 8 h for 5 seeds at ~1000 steps/s (--steps/--transfer-steps shorten it).
@@ -235,6 +240,9 @@ def main(argv: list[str] | None = None) -> int:
     ]
     command = "python -m benchmarks.transfer " + " ".join(sys.argv[1:] if argv is None else argv)
     report(grid, summary, args.out, command, panels, args.seeds)
+    reward = grid.workdir / "airl_state_only" / "seed0" / "reward.airl"
+    if args.task == "pointmaze" and reward.is_file():  # Fig. 4: the learned reward itself
+        print(f"maze reward -> {plot_maze_reward(reward, args.out / 'maze_reward.png')}")
     return 0
 
 

@@ -8,12 +8,16 @@ import os
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import pytest
 from stable_baselines3.common.callbacks import BaseCallback
 
 import airl_wrappers.data
+import airl_wrappers.envs  # noqa: F401  (registers the maze)
 from airl_wrappers.data import demos_path
-from benchmarks import imitation, transfer
+from airl_wrappers.reward_file import save_reward_file
+from airl_wrappers.reward_net import RewardNet, RewardNetConfig
+from benchmarks import imitation, maze_figure, transfer
 from benchmarks.common import Grid, Phase, read_curve, train_phase
 
 SUMMARY_KEYS = {"mean", "std", "normalized", "seeds", "steps"}
@@ -153,6 +157,7 @@ def test_transfer_pointmaze_smoke_and_rerun(tmp_path: Path, capsys: Any) -> None
     assert "skipping" not in first
     assert all(f"skipping {m}/seed0: finished" in second for m in methods)
     assert (tmp_path / "work" / "airl_state_only" / "seed0" / "reward.airl").is_file()
+    assert (tmp_path / "out" / "maze_reward.png").read_bytes().startswith(b"\x89PNG")
     rerun = json.loads((tmp_path / "out" / "transfer_pointmaze.json").read_text())
     assert rerun == summary
 
@@ -201,3 +206,19 @@ def test_grid_shares_pairs_between_processes_and_merges_their_results(tmp_path: 
     (tmp_path / "a" / "seed2").mkdir(parents=True)
     (tmp_path / "a" / "seed2" / "claim.pid").write_text("999999999")
     assert ours.run({"a": methods["a"]}, 3) is not None and ran[-1] == "a/seed2"
+
+
+def test_maze_figure_draws_a_state_only_reward_and_refuses_others(tmp_path: Path) -> None:
+    env = gym.make("airl_wrappers/PointMazeTrain-v0")
+    for state_only in (True, False):
+        net = RewardNet(RewardNetConfig(2, 2, state_only, 0.99, (8,), (8,)))
+        path = save_reward_file(
+            tmp_path / f"{state_only}.airl", net, env.observation_space, env.action_space
+        )
+        out = tmp_path / f"{state_only}.png"
+        if state_only:
+            assert maze_figure.main([str(path), "--out", str(out)]) == 0
+            assert out.read_bytes().startswith(b"\x89PNG")
+        else:
+            with pytest.raises(SystemExit, match="state-only"):
+                maze_figure.plot_maze_reward(path, out)

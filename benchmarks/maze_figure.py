@@ -1,0 +1,60 @@
+"""Fig. 4 of the AIRL paper: a learned point-maze reward g(x, y) with walls, start and goal.
+
+python -m benchmarks.maze_figure REWARD.airl --out docs/results/maze_reward.png
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from airl_wrappers import load_reward
+from airl_wrappers.envs import point_maze as maze
+
+
+def plot_maze_reward(reward_path: Path, out: Path, resolution: int = 120) -> Path:
+    """g over the arena, beside the train and test barriers, as one PNG at ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    reward = load_reward(reward_path)
+    if not reward.state_only or reward.observation_space.shape != (2,):
+        raise SystemExit(f"{reward_path}: a maze heat-map needs a state-only reward of (x, y)")
+    lo, hi = maze.ARENA_MIN, maze.ARENA_MAX
+    axis = np.linspace(lo, hi, resolution)
+    grid = np.stack(np.meshgrid(axis, axis), axis=-1).reshape(-1, 2)
+    g = reward.g(grid).reshape(resolution, resolution)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.4))
+    for ax, variant in zip(axes, ("train", "test"), strict=True):
+        image = ax.imshow(g, origin="lower", extent=(lo, hi, lo, hi), cmap="viridis")
+        b_lo, b_hi = maze.BARRIER_SPANS[variant]
+        t = maze.WALL_HALF_THICKNESS
+        ax.add_patch(Rectangle((b_lo, maze.BARRIER_Y - t), b_hi - b_lo, 2 * t, color="#e6669a"))
+        ax.plot(*maze.START, "o", color="white", markersize=10, markeredgecolor="black")
+        ax.plot(*maze.GOAL, "*", color="#22dd33", markersize=16, markeredgecolor="black")
+        ax.set(title=f"g(x, y) with the {variant} barrier", xlabel="x", ylabel="y")
+        fig.colorbar(image, ax=ax)
+    fig.suptitle(f"learned state-only reward ({reward_path.parent.name}); o start, * goal")
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.maze_figure", description=__doc__)
+    parser.add_argument("reward", type=Path, help="a state-only reward file of the point maze")
+    parser.add_argument("--out", type=Path, default=Path("docs/results/maze_reward.png"))
+    args = parser.parse_args(argv)
+    print(f"maze reward -> {plot_maze_reward(args.reward, args.out)}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
