@@ -17,7 +17,7 @@ import airl_wrappers.envs  # noqa: F401  (registers the maze)
 from airl_wrappers.data import demos_path
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
-from benchmarks import imitation, maze_figure, transfer
+from benchmarks import imitation, maze_figure, tables, transfer
 from benchmarks.common import Grid, Phase, read_curve, train_phase
 
 SUMMARY_KEYS = {"mean", "std", "normalized", "seeds", "steps"}
@@ -222,3 +222,17 @@ def test_maze_figure_draws_a_state_only_reward_and_refuses_others(tmp_path: Path
         else:
             with pytest.raises(SystemExit, match="state-only"):
                 maze_figure.plot_maze_reward(path, out)
+
+
+def test_tables_put_our_summary_beside_the_papers_numbers(tmp_path: Path) -> None:
+    row = {"mean": -200.0, "std": 10.0, "normalized": 0.9, "seeds": 3, "steps": 1}
+    (tmp_path / "imitation_Pendulum-v1.json").write_text(json.dumps({"gail": row}))
+    text = tables.render(tmp_path)
+    table_1, table_2 = (
+        [cell.strip() for cell in line.strip("|").split("|")]
+        for line in text.splitlines()
+        if line.startswith("| GAIL")
+    )
+    # Table 2: ours, then the paper's -226.0 normalised by its own expert and random rows.
+    assert table_2[1:3] == ["-200.00 ± 10.00 (0.90)", "-226.00 (0.90)"]
+    assert table_2[3] == "—" and table_1[1:3] == ["—", "-29.90"]  # no Ant, no maze summary

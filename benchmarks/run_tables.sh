@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Every table in docs/results.md, in order of cost. Each step skips finished runs and resumes
+# the rest, so rerunning this continues where it stopped. Start it once per core:
+#   bash benchmarks/run_tables.sh & bash benchmarks/run_tables.sh &
+# the copies share each grid out, and whichever finishes a grid last writes its summary into
+# docs/results/. Budgets are what 2 cores ran in one session (docs/results.md says which).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PY:-.venv/bin/python}
+OUT=${OUT:-docs/results}
+mkdir -p runs/benchmarks
+log="runs/benchmarks/run_tables.$$.log"
+run() { echo "== $*" >> "$log"; "$PY" -m "$@" --out "$OUT" --no-progress >> "$log" 2>&1; }
+
+run benchmarks.transfer --task pointmaze --seeds 5
+# Pendulum: the paper has no settings; these are the best imitator of docs/results.md's search.
+run benchmarks.imitation --env Pendulum-v1 --seeds 3 \
+  --policy-reward g --entropy-weight 0.1 --g-hidden 32,32
+# MuJoCo: App. D's α and linear g; the policy is trained on g − α log π, as the authors' code
+# does (TRPO made no progress on f on Pendulum).
+run benchmarks.imitation --env HalfCheetah-v5 --seeds 3 --policy-reward g
+run benchmarks.imitation --env Swimmer-v5 --seeds 3 --policy-reward g --steps 500000
+run benchmarks.imitation --env Ant-v5 --seeds 2 --policy-reward g --steps 500000

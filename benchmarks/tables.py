@@ -1,0 +1,101 @@
+"""Tables 1 and 2 of the AIRL paper in Markdown: our summaries beside the paper's numbers.
+
+    python -m benchmarks.tables              # reads docs/results/{transfer,imitation}_*.json
+
+Each cell is "mean ± std over seeds (normalised score)"; a "—" means that summary has not been
+produced yet. The paper's cells are its Tables 1 and 2 (means over 5 runs, no std given); Table 2's
+normalised score is computed from its own expert and random rows, Table 1 gives no random return.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+# Table 1 of the paper: mean true return on the test env over 5 runs.
+PAPER_TRANSFER = {
+    "pointmaze": {"airl_state_action": -31.2, "airl_state_only": -8.82, "gail": -29.9,
+                  "oracle": -8.45},
+    "ant": {"airl_state_action": -41.4, "airl_state_only": 130.3, "gail": -58.8, "oracle": 315.5},
+}  # fmt: skip
+# Table 2 of the paper; its random and expert rows are the normalised scale's ends.
+PAPER_IMITATION = {
+    "Pendulum-v1": {"gail": -226.0, "airl_state_action": -204.7, "airl_state_only": -221.5,
+                    "expert": -179.6, "random": -654.5},
+    "Ant-v5": {"gail": 1358.7, "airl_state_action": 1238.6, "airl_state_only": 1089.3,
+               "expert": 1537.9, "random": -108.1},
+    "Swimmer-v5": {"gail": 140.2, "airl_state_action": 139.1, "airl_state_only": 136.4,
+                   "expert": 141.1, "random": -11.5},
+    "HalfCheetah-v5": {"gail": 1642.8, "airl_state_action": 1839.8, "airl_state_only": 891.9,
+                       "expert": 1811.2, "random": -988.4},
+}  # fmt: skip
+LABELS = {
+    "airl_state_action": "AIRL, state-action",
+    "airl_state_only": "AIRL, state-only",
+    "gail": "GAIL (policy transfer in Table 1)",
+    "oracle": "TRPO, true reward",
+    "expert": "Expert",
+    "random": "Random",
+}
+
+
+def _cell(row: dict[str, Any] | None) -> str:
+    if row is None:
+        return "—"
+    norm = "" if row.get("normalized") is None else f" ({row['normalized']:.2f})"
+    return f"{row['mean']:.2f} ± {row['std']:.2f}{norm}"
+
+
+def _paper_cell(value: float, low: float, high: float) -> str:
+    return f"{value:.2f} ({(value - low) / (high - low):.2f})"
+
+
+def _table(columns: list[str], ours: dict[str, dict[str, Any]], paper: dict[str, dict[str, float]],
+           methods: list[str], low_key: str | None, high_key: str) -> str:  # fmt: skip
+    header = ["method"] + [f"{c} {who}" for c in columns for who in ("(ours)", "(paper)")]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for method in methods:
+        cells = [LABELS[method]]
+        for column in columns:
+            summary = ours.get(column, {})
+            cells.append(_cell(summary.get(method)))
+            numbers = paper[column]
+            value = numbers.get(method)
+            if value is None:
+                cells.append("—")
+            elif low_key is None:  # Table 1 gives no random return to normalise with
+                cells.append(f"{value:.2f}")
+            else:
+                cells.append(_paper_cell(value, numbers[low_key], numbers[high_key]))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _load(directory: Path, name: str) -> dict[str, Any]:
+    path = directory / f"{name}.json"
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def render(directory: Path) -> str:
+    """Both tables as Markdown, from the summaries in ``directory``."""
+    transfer = {task: _load(directory, f"transfer_{task}") for task in PAPER_TRANSFER}
+    imitation = {env: _load(directory, f"imitation_{env}") for env in PAPER_IMITATION}
+    methods_1 = ["airl_state_action", "airl_state_only", "gail", "oracle", "random"]
+    methods_2 = ["gail", "airl_state_action", "airl_state_only", "expert", "random"]
+    table_1 = _table(list(PAPER_TRANSFER), transfer, PAPER_TRANSFER, methods_1, None, "oracle")
+    table_2 = _table(list(PAPER_IMITATION), imitation, PAPER_IMITATION, methods_2, "random",
+                     "expert")  # fmt: skip
+    return f"### Table 1: transfer\n\n{table_1}\n\n### Table 2: imitation\n\n{table_2}\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.tables", description=__doc__)
+    parser.add_argument("--results", type=Path, default=Path("docs/results"))
+    print(render(parser.parse_args(argv).results))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
