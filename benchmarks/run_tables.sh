@@ -20,4 +20,8 @@ run benchmarks.imitation --env Pendulum-v1 --seeds 3 \
 # does (TRPO made no progress on f on Pendulum).
 run benchmarks.imitation --env HalfCheetah-v5 --seeds 3 --policy-reward g
 run benchmarks.imitation --env Swimmer-v5 --seeds 3 --policy-reward g --steps 500000
+# The disabled ant at a third of App. D's budget; batches of 5000 so that it still gets 60
+# TRPO updates per phase.
+run benchmarks.transfer --task ant --seeds 3 --steps 300000 --transfer-steps 300000 \
+  --n-steps 5000 --policy-reward g
 run benchmarks.imitation --env Ant-v5 --seeds 2 --policy-reward g --steps 500000
