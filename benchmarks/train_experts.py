@@ -15,7 +15,7 @@ import io
 import json
 import os
 import platform
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib.metadata import version
 from pathlib import Path
 from typing import Any
@@ -178,6 +178,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--steps", type=int, help="override the training budget")
     parser.add_argument("--episodes", type=int, help="override the number of demo episodes")
     parser.add_argument("--chunks", type=int, default=10, help="checkpoints per run")
+    parser.add_argument(
+        "--algo", choices=sorted(ALGOS), help="another algorithm, with its SB3 defaults"
+    )
+    parser.add_argument(
+        "--stochastic",
+        action="store_true",
+        help="record sampled actions, as a soft-optimal (MaxEnt) expert acts",
+    )
     parser.add_argument("--workdir", type=Path, default=Path("runs/experts"))
     parser.add_argument("--out", type=Path, default=DEMOS_DIR)
     args = parser.parse_args(argv)
@@ -191,6 +199,8 @@ def main(argv: list[str] | None = None) -> None:
         cfg.steps = args.steps
     if args.episodes:
         cfg.n_episodes = args.episodes
+    if args.algo and args.algo != cfg.algo:
+        cfg = replace(cfg, algo=args.algo, hyperparams={})
     args.workdir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)  # small networks: one thread avoids oversubscribing the machine
     model = train(args.env, cfg, args.seed, args.workdir, args.chunks)
@@ -198,11 +208,12 @@ def main(argv: list[str] | None = None) -> None:
         model,
         gym.make(args.env),
         cfg.n_episodes,
-        deterministic=True,
+        deterministic=not args.stochastic,
         seed=args.seed + 1000,
         progress_bar=True,
     )
     demos.metadata.update({"expert_algo": cfg.algo, "expert_steps": cfg.steps})
+    demos.metadata["stochastic_actions"] = args.stochastic
     path = demos.save(args.out / demo_file_name(args.env))
     returns = demos.returns()
     rand_mean, rand_std = random_return(args.env, 20, args.seed + 2000)
@@ -214,6 +225,7 @@ def main(argv: list[str] | None = None) -> None:
         "expert_steps": cfg.steps,
         "expert_hyperparams": json.loads(json.dumps(cfg.hyperparams, default=str)),
         "normalize": cfg.normalize,
+        "stochastic_actions": args.stochastic,
         "n_envs": cfg.n_envs,
         "seed": args.seed,
         "episodes": len(demos),
@@ -224,7 +236,9 @@ def main(argv: list[str] | None = None) -> None:
         "random_return_std": rand_std,
         "command": f"python -m benchmarks.train_experts --env {args.env} --seed {args.seed}"
         + (f" --steps {args.steps}" if args.steps else "")
-        + (f" --episodes {args.episodes}" if args.episodes else ""),
+        + (f" --episodes {args.episodes}" if args.episodes else "")
+        + (f" --algo {args.algo}" if args.algo else "")
+        + (" --stochastic" if args.stochastic else ""),
         "versions": {
             p: version(p)
             for p in (

@@ -138,6 +138,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=list(METHODS),
         help="oracle and random always run: they are the ends of the normalised scale",
     )
+    parser.add_argument(
+        "--demos", type=Path, help="other demonstrations of the train env than the shipped ones"
+    )
     add_common_flags(parser)
     return parser
 
@@ -151,6 +154,8 @@ def settings_of(args: argparse.Namespace) -> tuple[Task, dict[str, Any]]:
             setattr(task, name, getattr(args, name))
     task.trpo = with_n_steps(task.trpo, args.n_steps, task.n_envs)
     settings = asdict(task) | {"task": args.task, "eval_episodes": args.eval_episodes}
+    if args.demos is not None:  # only when given, so the shipped demos' grids keep their hash
+        settings["demos"] = str(args.demos)
     return task, json.loads(json.dumps(settings, default=str))
 
 
@@ -164,7 +169,7 @@ def make_methods(
 
     def irl(method: str, seed: int, **airl: Any) -> Any:
         run = workdir / method / f"seed{seed}"
-        airl |= {"demonstrations": str(demos_path(task.train_id)), "seed": seed}
+        airl |= {"demonstrations": str(args.demos or demos_path(task.train_id)), "seed": seed}
         airl |= {"entropy_weight": task.entropy_weight, "replay_iterations": 20}
         phase = Phase(task.train_id, task.steps, airl=airl, **common)
         if airl.get("discriminator") != "gail":
@@ -217,7 +222,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     task, settings = settings_of(args)
-    if set(args.methods) & {"airl_state_only", "airl_state_action", "gail"}:
+    if args.demos is not None and not args.demos.is_file():
+        parser.error(f"--demos {args.demos}: no such file")
+    if args.demos is None and set(args.methods) & {"airl_state_only", "airl_state_action", "gail"}:
         try:
             demos_path(task.train_id)  # fail before any training, naming the fix
         except FileNotFoundError as err:

@@ -42,6 +42,7 @@ def test_help(main: Any, flags: list[str], capsys: pytest.CaptureFixture[str]) -
         (transfer.main, ["--task", "pointmaze", "--seeds", "0"]),
         (transfer.main, ["--task", "pointmaze", "--g-hidden", "a,b"]),
         (transfer.main, ["--task", "pointmaze", "--methods", "gan_gcl"]),
+        (transfer.main, ["--task", "pointmaze", "--demos", "no/such/demos.npz"]),
         (imitation.main, ["--env", "CartPole-v1"]),
         (imitation.main, ["--env", "Pendulum-v1", "--steps", "-5"]),
         (imitation.main, ["--env", "Pendulum-v1", "--policy-reward", "h"]),
