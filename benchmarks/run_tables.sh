@@ -16,6 +16,14 @@ run benchmarks.transfer --task pointmaze --seeds 5
 # Pendulum: the paper has no settings; these are the best imitator of docs/results.md's search.
 run benchmarks.imitation --env Pendulum-v1 --seeds 3 \
   --policy-reward g --entropy-weight 0.1 --g-hidden 32,32
+# The maze again, on demonstrations from a soft-optimal (SAC, sampled actions) expert, as the
+# MaxEnt derivation assumes; flock makes the second copy wait for the first one's expert.
+soft=runs/soft_demos/airl_wrappers__PointMazeTrain-v0.npz
+mkdir -p runs/soft_demos
+flock runs/soft_demos/.lock bash -c "[ -f $soft ] || \"$PY\" -m benchmarks.train_experts \
+  --env airl_wrappers/PointMazeTrain-v0 --algo sac --stochastic --steps 100000 \
+  --workdir runs/experts/soft --out runs/soft_demos" >> "$log" 2>&1
+run benchmarks.transfer --task pointmaze --seeds 3 --demos "$soft"
 # MuJoCo: App. D's α and linear g; the policy is trained on g − α log π, as the authors' code
 # does (TRPO made no progress on f on Pendulum).
 run benchmarks.imitation --env HalfCheetah-v5 --seeds 3 --policy-reward g

@@ -204,6 +204,7 @@ def main(argv: list[str] | None = None) -> None:
     args.workdir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)  # small networks: one thread avoids oversubscribing the machine
     model = train(args.env, cfg, args.seed, args.workdir, args.chunks)
+    torch.manual_seed(args.seed + 1000)  # sampled actions: the same demos from the same expert
     demos = collect_demonstrations(
         model,
         gym.make(args.env),
