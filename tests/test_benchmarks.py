@@ -14,10 +14,11 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 import airl_wrappers.data
 import airl_wrappers.envs  # noqa: F401  (registers the maze)
+from airl_wrappers import load_demonstrations
 from airl_wrappers.data import demos_path
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
-from benchmarks import imitation, maze_figure, tables, transfer
+from benchmarks import imitation, maze_figure, tables, train_experts, transfer
 from benchmarks.common import Grid, Phase, read_curve, train_phase
 
 SUMMARY_KEYS = {"mean", "std", "normalized", "seeds", "steps"}
@@ -237,3 +238,18 @@ def test_tables_put_our_summary_beside_the_papers_numbers(tmp_path: Path) -> Non
     # Table 2: ours, then the paper's -226.0 normalised by its own expert and random rows.
     assert table_2[1:3] == ["-200.00 ± 10.00 (0.90)", "-226.00 (0.90)"]
     assert table_2[3] == "—" and table_1[1:3] == ["—", "-29.90"]  # no Ant, no maze summary
+
+
+def test_train_experts_other_algo_and_sampled_demos_reproduce(tmp_path: Path) -> None:
+    argv = ["--env", "Pendulum-v1", "--algo", "trpo", "--stochastic", "--steps", "256"]
+    argv += ["--episodes", "2", "--chunks", "1", "--workdir", str(tmp_path / "w")]
+    argv += ["--out", str(tmp_path / "out")]
+    demos = tmp_path / "out" / "Pendulum-v1.npz"
+    train_experts.main(argv)
+    first = demos.read_bytes()
+    train_experts.main(argv)  # resumes the finished expert and records again
+    assert demos.read_bytes() == first
+    entry = json.loads((tmp_path / "out" / "manifest.json").read_text())["Pendulum-v1"]
+    assert entry["expert_algo"] == "trpo" and entry["stochastic_actions"] is True
+    assert entry["command"].endswith("--algo trpo --stochastic")
+    assert load_demonstrations(demos).metadata["deterministic"] is False
