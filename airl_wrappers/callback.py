@@ -60,7 +60,9 @@ class AIRLCallback(BaseCallback):
             "g" the critic need not track h, which the discriminator changes every rollout.
         discriminator: ``"airl"``, or ``"gail"`` for the paper's GAIL baseline: an
             unstructured D(s, a) (hidden layers ``g_hidden``, default 2×32) whose policy
-            reward is −log(1 − D) − α·log π. GAIL learns no transferable reward.
+            reward is log D − log(1 − D) − α·log π, the same logit form as AIRL's f − log π.
+            (−log(1 − D) saturates at 0 once D is confident, and with it GAIL learned nothing
+            on Pendulum or the point maze.) GAIL learns no transferable reward.
         gamma: discount of the shaping term; defaults to the algorithm's gamma.
         g_hidden: hidden widths of g; empty gives the linear g of App. D.
         h_hidden: hidden widths of h (App. D: two layers of 32 ReLU units).
@@ -258,8 +260,7 @@ class AIRLCallback(BaseCallback):
         )
         with torch.no_grad():
             if isinstance(self.reward_net, GAILNet):
-                # −log(1 − D) = softplus(logit D)
-                learned = torch.nn.functional.softplus(self.reward_net.logits(obs, acts))
+                learned = self.reward_net.logits(obs, acts)  # log D − log(1 − D)
             elif self.policy_reward == "f":
                 learned = self.reward_net.f(obs, acts, next_obs, terminated)
             else:

@@ -124,7 +124,7 @@ def test_relabelled_rewards_and_gae(pendulum_demos: Demonstrations, policy_rewar
         if isinstance(net, GAILNet):
             acts = torch.as_tensor(np.clip(snap["actions"].reshape(32, 1), -2, 2))
             d = net.logits(obs, acts).numpy().reshape(16, 2)
-            learned = np.log1p(np.exp(d))  # −log(1 − D) with D = σ(d)
+            learned = d  # log D − log(1 − D) with D = σ(d)
         else:
             f = net.f(obs, None, next_obs, terminated).numpy().reshape(16, 2)
             learned = f if policy_reward == "f" else net.g(obs).numpy().reshape(16, 2)
