@@ -3,7 +3,8 @@
 # the rest, so rerunning this continues where it stopped. Start it once per core:
 #   bash benchmarks/run_tables.sh & bash benchmarks/run_tables.sh &
 # the copies share each grid out, and whichever finishes a grid last writes its summary into
-# docs/results/. Budgets are what 2 cores ran in one session (docs/results.md says which).
+# docs/results/. Budgets are what 2 cores ran in one session (docs/results.md says which);
+# the paper-sized runs are the scripts' defaults (drop --steps and friends).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -26,7 +27,7 @@ flock runs/soft_demos/.lock bash -c "[ -f $soft ] || \"$PY\" -m benchmarks.train
 run benchmarks.transfer --task pointmaze --seeds 3 --demos "$soft"
 # MuJoCo: App. D's α and linear g; the policy is trained on g − α log π, as the authors' code
 # does (TRPO made no progress on f on Pendulum).
-run benchmarks.imitation --env HalfCheetah-v5 --seeds 3 --policy-reward g
+run benchmarks.imitation --env HalfCheetah-v5 --seeds 3 --policy-reward g --steps 500000
 run benchmarks.imitation --env Swimmer-v5 --seeds 3 --policy-reward g --steps 500000
 # The disabled ant at a third of App. D's budget; batches of 5000 so that it still gets 60
 # TRPO updates per phase.

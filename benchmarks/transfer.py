@@ -23,7 +23,7 @@ normalized = (R − R_random) / (R_oracle − R_random). Nothing is selected on 
 score. One exception is on record: the maze's MLP g replaced a linear g after one seed of the
 linear one had been scored (docs/results.md, "what we tried"). Writes
 ``OUT/transfer_<task>.json``, the settings beside it, the learning curves (CSV) and a figure of
-them (PNG); for the maze, also seed 0's state-only reward as a heat-map (``maze_reward.png``,
+them (PNG); for the maze, also seed 0's state-only reward as a heat-map (``transfer_pointmaze_reward.png``,
 like the paper's Fig. 4). Runs checkpoint under ``--workdir``; rerunning the same command skips
 finished (method, seed) pairs and resumes the others from their last checkpoint. Started once
 per core, the copies share the grid out (each takes a pair no live copy holds); the last one to
@@ -232,6 +232,8 @@ def main(argv: list[str] | None = None) -> int:
     args.methods = list(dict.fromkeys([*args.methods, "oracle", "random"]))  # the scale's ends
     torch.set_num_threads(args.threads)  # tiny networks: more threads only contend
     grid = Grid(args.workdir, f"transfer_{args.task}", settings)
+    if args.demos is not None:  # outputs beside, not over, the shipped demos' table
+        grid.name += f"_{args.demos.parent.name}"
     records = grid.run(make_methods(task, grid.workdir, args), args.seeds)
     if records is None:  # other processes are still running part of the grid
         return 0
@@ -251,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
     report(grid, summary, args.out, command, panels, args.seeds)
     reward = grid.workdir / "airl_state_only" / "seed0" / "reward.airl"
     if args.task == "pointmaze" and reward.is_file():  # Fig. 4: the learned reward itself
-        print(f"maze reward -> {plot_maze_reward(reward, args.out / 'maze_reward.png')}")
+        print(f"maze reward -> {plot_maze_reward(reward, args.out / f'{grid.name}_reward.png')}")
     return 0
 
 

@@ -159,7 +159,7 @@ def test_transfer_pointmaze_smoke_and_rerun(tmp_path: Path, capsys: Any) -> None
     assert "skipping" not in first
     assert all(f"skipping {m}/seed0: finished" in second for m in methods)
     assert (tmp_path / "work" / "airl_state_only" / "seed0" / "reward.airl").is_file()
-    assert (tmp_path / "out" / "maze_reward.png").read_bytes().startswith(b"\x89PNG")
+    assert (tmp_path / "out" / "transfer_pointmaze_reward.png").read_bytes().startswith(b"\x89PNG")
     rerun = json.loads((tmp_path / "out" / "transfer_pointmaze.json").read_text())
     assert rerun == summary
 
