@@ -50,7 +50,8 @@ def plot_maze_reward(reward_path: Path, out: Path, resolution: int = 120) -> Pat
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.maze_figure", description=__doc__)
     parser.add_argument("reward", type=Path, help="a state-only reward file of the point maze")
-    parser.add_argument("--out", type=Path, default=Path("docs/results/transfer_pointmaze_reward.png"))
+    default = Path("docs/results/transfer_pointmaze_reward.png")
+    parser.add_argument("--out", type=Path, default=default)
     args = parser.parse_args(argv)
     print(f"maze reward -> {plot_maze_reward(args.reward, args.out)}")
     return 0

@@ -23,11 +23,11 @@ normalized = (R − R_random) / (R_oracle − R_random). Nothing is selected on 
 score. One exception is on record: the maze's MLP g replaced a linear g after one seed of the
 linear one had been scored (docs/results.md, "what we tried"). Writes
 ``OUT/transfer_<task>.json``, the settings beside it, the learning curves (CSV) and a figure of
-them (PNG); for the maze, also seed 0's state-only reward as a heat-map (``transfer_pointmaze_reward.png``,
-like the paper's Fig. 4). Runs checkpoint under ``--workdir``; rerunning the same command skips
-finished (method, seed) pairs and resumes the others from their last checkpoint. Started once
-per core, the copies share the grid out (each takes a pair no live copy holds); the last one to
-finish writes the summary.
+them (PNG); for the maze, also seed 0's state-only reward as a heat-map
+(``transfer_pointmaze_reward.png``, like the paper's Fig. 4). Runs checkpoint under
+``--workdir``; rerunning the same command skips finished (method, seed) pairs and resumes the
+others from their last checkpoint. Started once per core, the copies share the grid out (each
+takes a pair no live copy holds); the last one to finish writes the summary.
 """
 
 from __future__ import annotations
