@@ -50,17 +50,15 @@ from airl_wrappers.data import demos_path, manifest
 from benchmarks.common import (
     MUJOCO_TRPO,
     POLICY_KWARGS,
-    Grid,
     Phase,
     Record,
     add_common_flags,
     positive_int,
-    report,
-    summarize,
     train_phase,
     true_return,
     with_n_steps,
 )
+from benchmarks.grid import Grid, report, summarize
 
 
 @dataclass

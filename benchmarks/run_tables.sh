@@ -29,8 +29,8 @@ run benchmarks.transfer --task pointmaze --seeds 3 --demos "$soft"
 # does (TRPO made no progress on f on Pendulum).
 run benchmarks.imitation --env HalfCheetah-v5 --seeds 3 --policy-reward g --steps 500000
 run benchmarks.imitation --env Swimmer-v5 --seeds 3 --policy-reward g --steps 500000
-# The disabled ant at a third of App. D's budget; batches of 5000 so that it still gets 60
-# TRPO updates per phase.
+# The disabled ant at 0.3 of App. D's budget, batches of 5000 so that it still gets 60 TRPO
+# updates per phase, and without the state-action row (the time left in the session).
 run benchmarks.transfer --task ant --seeds 3 --steps 300000 --transfer-steps 300000 \
-  --n-steps 5000 --policy-reward g
+  --n-steps 5000 --policy-reward g --methods airl_state_only gail
 run benchmarks.imitation --env Ant-v5 --seeds 2 --policy-reward g --steps 500000

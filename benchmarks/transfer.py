@@ -49,19 +49,16 @@ from airl_wrappers.data import demos_path
 from benchmarks.common import (
     MUJOCO_TRPO,
     POLICY_KWARGS,
-    Grid,
-    Panel,
     Phase,
     RandomPolicy,
     Record,
     add_common_flags,
     positive_int,
-    report,
-    summarize,
     train_phase,
     true_return,
     with_n_steps,
 )
+from benchmarks.grid import Grid, Panel, report, summarize
 from benchmarks.maze_figure import plot_maze_reward
 
 

@@ -19,7 +19,8 @@ from airl_wrappers.data import demos_path
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
 from benchmarks import imitation, maze_figure, tables, train_experts, transfer
-from benchmarks.common import Grid, Phase, read_curve, train_phase
+from benchmarks.common import Phase, read_curve, train_phase
+from benchmarks.grid import Grid
 
 SUMMARY_KEYS = {"mean", "std", "normalized", "seeds", "steps"}
 

@@ -1,0 +1,211 @@
+"""The (method, seed) grid of a benchmark: which runs are done, who runs the rest, and the
+summary, table and figure made from them. See ``benchmarks.common`` for the work directory."""
+
+from __future__ import annotations
+
+import csv
+import fcntl
+import hashlib
+import io
+import json
+import os
+import platform
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from importlib.metadata import version
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.utils import set_random_seed
+from tqdm.auto import tqdm
+
+from airl_wrappers._io import atomic_write_bytes
+from benchmarks.common import Record, read_curve, write_json
+
+
+class Grid:
+    """The runs of one work directory: finished records in ``results.json``, settings fixed."""
+
+    def __init__(self, workdir: Path | None, name: str, settings: Mapping[str, Any]) -> None:
+        self.settings = json.loads(json.dumps(settings, default=str))
+        digest = hashlib.sha256(json.dumps(self.settings, sort_keys=True).encode()).hexdigest()
+        # Other settings get another default directory, so they never share checkpoints.
+        self.workdir = workdir or Path("runs/benchmarks") / f"{name}-{digest[:8]}"
+        self.name, self.path = name, self.workdir / "results.json"
+        stored = self.workdir / "settings.json"
+        if stored.is_file() and json.loads(stored.read_text()) != self.settings:
+            raise SystemExit(
+                f"{self.workdir} holds runs made with other settings ({stored}); pass "
+                "another --workdir, or delete that one to start over"
+            )
+        write_json(stored, self.settings)
+        self.results: dict[str, Record] = (
+            json.loads(self.path.read_text()) if self.path.is_file() else {}
+        )
+
+    def run(
+        self, methods: Mapping[str, Callable[[int], Record]], seeds: int
+    ) -> dict[str, list[Record]] | None:
+        """Run each (method, seed) that is neither finished nor being run by another live
+        process on this work directory, so the same command started once per core shares the
+        grid out. Seeds outermost, so a partial grid already has every method. None while
+        other processes still have runs going."""
+        pairs = [(method, seed) for seed in range(seeds) for method in methods]
+        with tqdm(pairs, desc=self.name, unit="run") as bar:
+            for method, seed in bar:
+                bar.set_postfix_str(f"{method} seed {seed}")
+                key = f"{method}/seed{seed}"
+                if not self.claim(key):
+                    continue
+                start = time.perf_counter()
+                set_random_seed(seed)
+                record = methods[method](seed)
+                self.record(key, record | {"wall_s": round(time.perf_counter() - start)})
+        with self.locked():
+            missing = [f"{m}/seed{s}" for m, s in pairs if f"{m}/seed{s}" not in self.results]
+        if missing:
+            tqdm.write(
+                f"{len(missing)} run(s) still going in other processes: {missing}; "
+                "rerun this command when they finish to write the summary"
+            )
+            return None
+        return {
+            method: [self.results[f"{method}/seed{s}"] for s in range(seeds)] for method in methods
+        }
+
+    @contextmanager
+    def locked(self) -> Iterator[None]:
+        """Hold the work directory's lock, with ``self.results`` refreshed from disk."""
+        with open(self.workdir / "results.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            if self.path.is_file():
+                self.results |= json.loads(self.path.read_text())
+            yield
+
+    def claim(self, key: str) -> bool:
+        """Take ``key`` for this process unless it is finished or a live process has it."""
+        claim = self.workdir / key / "claim.pid"
+        with self.locked():
+            if key in self.results:
+                tqdm.write(f"skipping {key}: finished ({self.results[key]['return']:.2f})")
+                return False
+            if claim.is_file() and _alive(int(claim.read_text() or 0)):
+                tqdm.write(f"skipping {key}: process {claim.read_text()} is running it")
+                return False
+            claim.parent.mkdir(parents=True, exist_ok=True)
+            claim.write_text(str(os.getpid()))
+            return True
+
+    def record(self, key: str, record: Record) -> None:
+        """Add one finished run to ``results.json``, merged with what others finished."""
+        with self.locked():
+            self.results[key] = record
+            write_json(self.path, self.results)
+            (self.workdir / key / "claim.pid").unlink(missing_ok=True)
+
+
+def _alive(pid: int) -> bool:
+    """Whether another process with this pid runs (a claim of our own pid is stale)."""
+    if pid <= 0 or pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def summarize(records: Mapping[str, list[Record]], low: float, high: float) -> dict[str, Record]:
+    """Per method: mean and std (ddof 0) over seeds, (R − low) / (high − low), seeds, steps."""
+    summary = {}
+    for method, rows in records.items():
+        returns = [float(row["return"]) for row in rows]
+        mean = float(np.mean(returns))
+        summary[method] = {
+            "mean": mean,
+            "std": float(np.std(returns)),
+            "normalized": (mean - low) / (high - low) if high != low else None,
+            "seeds": len(returns),
+            "steps": int(rows[0]["steps"]),
+            "per_seed": returns,
+        }
+    return summary
+
+
+Panel = tuple[str, Sequence[tuple[str, str]], Mapping[str, float]]  # title, (method, phase)s
+
+
+def report(
+    grid: Grid,
+    summary: dict[str, Record],
+    out: Path,
+    command: str,
+    panels: Sequence[Panel],
+    seeds: int,
+) -> None:
+    """Write OUT/<name>.json, <name>_settings.json, <name>_curves.csv/.png, print a table."""
+    write_json(out / f"{grid.name}.json", summary)
+    packages = ("airl-wrappers", "stable-baselines3", "sb3-contrib", "gymnasium", "torch")
+    info = {"command": command, "settings": grid.settings, "workdir": str(grid.workdir)}
+    info["runs"] = dict(sorted(grid.results.items()))
+    info["versions"] = {p: version(p) for p in packages} | {"python": platform.python_version()}
+    write_json(out / f"{grid.name}_settings.json", info)
+    rows = []
+    for method in summary:
+        for seed in range(seeds):
+            for path in sorted((grid.workdir / method / f"seed{seed}").glob("*/curve.csv")):
+                for steps, ret, n in read_curve(path):
+                    rows.append([method, seed, path.parent.name, steps, ret, n])
+    buffer = io.StringIO()
+    header = ["method", "seed", "phase", "steps", "return", "episodes"]
+    csv.writer(buffer).writerows([header, *rows])
+    atomic_write_bytes(out / f"{grid.name}_curves.csv", buffer.getvalue().encode())
+    plot_curves(rows, out / f"{grid.name}_curves.png", panels)
+    print(f"\n{grid.name}: true return, {seeds} seed(s) -> {out / grid.name}.json")
+    for method, row in summary.items():
+        norm = "n/a" if row["normalized"] is None else f"{row['normalized']:.3f}"
+        print(f"  {method:18s} {row['mean']:10.2f} ± {row['std']:8.2f}   normalized {norm}")
+
+
+def plot_curves(rows: Sequence[Sequence[Any]], path: Path, panels: Sequence[Panel]) -> None:
+    """One panel per (title, [(method, phase)], {label: level}): mean ± std over seeds."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib is missing (pip install '.[plot]'): no figure written")
+        return
+    # One colour per method in every panel; a level's colour is that of its label's first word.
+    names = [m.split()[0] for _, series, levels in panels for m in [*dict(series), *levels]]
+    colour = {name: f"C{i}" for i, name in enumerate(dict.fromkeys(names))}
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4), squeeze=False)
+    for ax, (title, series, levels) in zip(axes[0], panels, strict=True):
+        for method, phase in series:
+            runs: dict[int, list[tuple[int, float]]] = {}
+            for m, seed, p, steps, ret, _ in rows:
+                if (m, p) == (method, phase):
+                    runs.setdefault(seed, []).append((steps, ret))
+            if runs:
+                # Seeds may log at different steps: put all on the shortest run's steps.
+                x = np.array([s for s, _ in min(runs.values(), key=lambda r: r[-1][0])], float)
+                ys = np.stack([np.interp(x, *np.array(run).T) for run in runs.values()])
+                mean, std = ys.mean(0), ys.std(0)
+                marker = "." if len(x) < 30 else None  # a short run is a few points
+                style = {"color": colour[method]}
+                ax.plot(x, mean, marker=marker, label=f"{method} ({len(runs)})", **style)
+                ax.fill_between(x, mean - std, mean + std, alpha=0.2, **style)
+        for label, level in levels.items():
+            ax.axhline(level, ls="--", lw=1, color=colour[label.split()[0]], label=label)
+        ax.set(title=title, xlabel="env steps", ylabel="true return of training episodes")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8, title="method (seeds); dashed: final score", title_fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
