@@ -5,7 +5,8 @@
 
 Methods ``airl_state_only``, ``airl_state_action`` and ``gail`` each train TRPO + AIRLCallback
 on the env's shipped demonstrations, and are scored by the TRUE return of the final policy
-(deterministic actions, ``--eval-episodes`` episodes). ``expert`` and ``random`` are the
+(deterministic actions, ``--eval-episodes`` episodes). ``trpo`` is the same TRPO on the true
+reward with the same budget: what the budget allows at all. ``expert`` and ``random`` are the
 manifest's demonstration and random-policy returns (``benchmarks/train_experts.py``), and
 normalized = (R − R_random) / (R_expert − R_random). Writes
 ``OUT/imitation_<env id, / as __>.json``, the settings beside it, the learning curves (CSV) and
@@ -93,7 +94,7 @@ ENVS: dict[str, EnvConfig] = {
     "Swimmer-v5": EnvConfig(1_000_000, 1, MUJOCO_TRPO | {"gamma": 0.9999}, 0.1, "f", (), True),
     "Ant-v5": EnvConfig(1_000_000, 1, MUJOCO_TRPO, 0.1, "f", (), True),
 }
-METHODS = ("airl_state_only", "airl_state_action", "gail")
+METHODS = ("airl_state_only", "airl_state_action", "gail", "trpo")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -134,8 +135,10 @@ def main(argv: list[str] | None = None) -> int:
 
     def method(key: str, **airl: Any) -> Callable[[int], Record]:
         def run(seed: int) -> Record:
-            airl_kwargs = airl | {"demonstrations": str(demos), "seed": seed}
-            airl_kwargs |= {"entropy_weight": config.entropy_weight, "replay_iterations": 20}
+            airl_kwargs = None  # "trpo": the true reward
+            if key != "trpo":
+                airl_kwargs = airl | {"demonstrations": str(demos), "seed": seed}
+                airl_kwargs |= {"entropy_weight": config.entropy_weight, "replay_iterations": 20}
             phase = Phase(
                 args.env,
                 config.steps,
@@ -157,6 +160,7 @@ def main(argv: list[str] | None = None) -> int:
         "airl_state_only": method("airl_state_only", state_only=True, **airl),
         "airl_state_action": method("airl_state_action", state_only=False, **airl),
         "gail": method("gail", discriminator="gail"),
+        "trpo": method("trpo"),
     }
     records = grid.run({key: methods[key] for key in METHODS if key in args.methods}, args.seeds)
     if records is None:  # other processes are still running part of the grid

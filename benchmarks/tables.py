@@ -36,6 +36,7 @@ LABELS = {
     "airl_state_only": "AIRL, state-only",
     "gail": "GAIL (policy transfer in Table 1)",
     "oracle": "TRPO, true reward",
+    "trpo": "TRPO, true reward (same budget)",
     "expert": "Expert",
     "random": "Random",
 }
@@ -83,7 +84,7 @@ def render(directory: Path) -> str:
     transfer = {task: _load(directory, f"transfer_{task}") for task in PAPER_TRANSFER}
     imitation = {env: _load(directory, f"imitation_{env}") for env in PAPER_IMITATION}
     methods_1 = ["airl_state_action", "airl_state_only", "gail", "oracle", "random"]
-    methods_2 = ["gail", "airl_state_action", "airl_state_only", "expert", "random"]
+    methods_2 = ["gail", "airl_state_action", "airl_state_only", "trpo", "expert", "random"]
     table_1 = _table(list(PAPER_TRANSFER), transfer, PAPER_TRANSFER, methods_1, None, "oracle")
     table_2 = _table(list(PAPER_IMITATION), imitation, PAPER_IMITATION, methods_2, "random",
                      "expert")  # fmt: skip
