@@ -34,7 +34,7 @@ PAPER_IMITATION = {
 LABELS = {
     "airl_state_action": "AIRL, state-action",
     "airl_state_only": "AIRL, state-only",
-    "gail": "GAIL (policy transfer in Table 1)",
+    "gail": "GAIL",
     "oracle": "TRPO, true reward",
     "trpo": "TRPO, true reward (same budget)",
     "expert": "Expert",
@@ -58,7 +58,8 @@ def _table(columns: list[str], ours: dict[str, dict[str, Any]], paper: dict[str,
     header = ["method"] + [f"{c} {who}" for c in columns for who in ("(ours)", "(paper)")]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for method in methods:
-        cells = [LABELS[method]]
+        transfer = method == "gail" and low_key is None  # Table 1 runs GAIL's policy as it is
+        cells = [LABELS[method] + (", policy transfer" if transfer else "")]
         for column in columns:
             summary = ours.get(column, {})
             cells.append(_cell(summary.get(method)))
