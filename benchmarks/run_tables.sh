@@ -11,7 +11,11 @@ PY=${PY:-.venv/bin/python}
 OUT=${OUT:-docs/results}
 mkdir -p runs/benchmarks
 log="runs/benchmarks/run_tables.$$.log"
-run() { echo "== $*" >> "$log"; "$PY" -m "$@" --out "$OUT" --no-progress >> "$log" 2>&1; }
+# RUN_OUT=dir run ...: that step's summaries go to dir instead of $OUT.
+run() {
+  echo "== $*" >> "$log"
+  "$PY" -m "$@" --out "${RUN_OUT:-$OUT}" --no-progress >> "$log" 2>&1
+}
 
 run benchmarks.transfer --task pointmaze --seeds 5
 # Pendulum: the paper has no settings; these are the best imitator of docs/results.md's search.
@@ -29,8 +33,16 @@ run benchmarks.transfer --task pointmaze --seeds 3 --demos "$soft"
 # does (TRPO made no progress on f on Pendulum).
 run benchmarks.imitation --env HalfCheetah-v5 --seeds 3 --policy-reward g --steps 500000
 run benchmarks.imitation --env Swimmer-v5 --seeds 3 --policy-reward g --steps 500000
+# App. D's linear g learned nothing on Swimmer or HalfCheetah (docs/results.md); the 2x32 MLP
+# g that imitated on Pendulum and the maze, on the same budgets. Own folder: the linear-g
+# tables above stay as they were measured.
+RUN_OUT="$OUT/mlp_g" run benchmarks.imitation --env Swimmer-v5 --seeds 3 --policy-reward g \
+  --steps 500000 --g-hidden 32,32 --methods airl_state_only airl_state_action
+# Not reached in the first session (2 cores): from here on the next one takes over.
+RUN_OUT="$OUT/mlp_g" run benchmarks.imitation --env HalfCheetah-v5 --seeds 3 --policy-reward g \
+  --steps 500000 --g-hidden 32,32 --methods airl_state_only airl_state_action
 # The disabled ant at 0.3 of App. D's budget, batches of 5000 so that it still gets 60 TRPO
-# updates per phase, and without the state-action row (the time left in the session).
+# updates per phase.
 run benchmarks.transfer --task ant --seeds 3 --steps 300000 --transfer-steps 300000 \
-  --n-steps 5000 --policy-reward g --methods airl_state_only gail
-run benchmarks.imitation --env Ant-v5 --seeds 2 --policy-reward g --steps 500000
+  --n-steps 5000 --policy-reward g --g-hidden 32,32
+run benchmarks.imitation --env Ant-v5 --seeds 3 --policy-reward g --steps 500000 --g-hidden 32,32
