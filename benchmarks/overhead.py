@@ -58,7 +58,8 @@ def main(argv: list[str] | None = None) -> None:
     for env_id in args.env:
         demos = random_demos(env_id, args.seed)
         run(env_id, 2048, args.seed, demos)  # warm-up: imports, allocator, MuJoCo model load
-        plain, airl = [], []
+        plain: list[float] = []
+        airl: list[float] = []
         for r in range(args.repeats):
             order = ["plain", "airl"] if r % 2 == 0 else ["airl", "plain"]
             for mode in order:
