@@ -38,9 +38,9 @@ run benchmarks.imitation --env Swimmer-v5 --seeds 3 --policy-reward g --steps 50
 # tables above stay as they were measured.
 RUN_OUT="$OUT/mlp_g" run benchmarks.imitation --env Swimmer-v5 --seeds 3 --policy-reward g \
   --steps 500000 --g-hidden 32,32 --methods airl_state_only airl_state_action
-# Not reached in the first session (2 cores): from here on the next one takes over.
 RUN_OUT="$OUT/mlp_g" run benchmarks.imitation --env HalfCheetah-v5 --seeds 3 --policy-reward g \
   --steps 500000 --g-hidden 32,32 --methods airl_state_only airl_state_action
+# Not reached in the first session (2 cores): from here on the next one takes over.
 # The disabled ant at 0.3 of App. D's budget, batches of 5000 so that it still gets 60 TRPO
 # updates per phase.
 run benchmarks.transfer --task ant --seeds 3 --steps 300000 --transfer-steps 300000 \
