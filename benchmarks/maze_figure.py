@@ -11,15 +11,13 @@ from pathlib import Path
 import numpy as np
 
 from airl_wrappers import load_reward
+from airl_wrappers.cli_plot import _pyplot, _save  # the CLI's figure set-up and saving
 from airl_wrappers.envs import point_maze as maze
 
 
 def plot_maze_reward(reward_path: Path, out: Path, resolution: int = 120) -> Path:
     """g over the arena, beside the train and test barriers, as one PNG at ``out``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
     from matplotlib.patches import Rectangle
 
     reward = load_reward(reward_path)
@@ -40,11 +38,7 @@ def plot_maze_reward(reward_path: Path, out: Path, resolution: int = 120) -> Pat
         ax.set(title=f"g(x, y) with the {variant} barrier", xlabel="x", ylabel="y")
         fig.colorbar(image, ax=ax)
     fig.suptitle(f"learned state-only reward ({reward_path.parent.name}); o start, * goal")
-    fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return _save(fig, out)
 
 
 def main(argv: list[str] | None = None) -> int:
