@@ -70,6 +70,7 @@ def add_common_flags(parser: argparse.ArgumentParser) -> None:
     add("--policy-reward", choices=("f", "g"), help="AIRL policy reward: f or g, minus α log π")
     add("--entropy-weight", type=float, help="α in f − α log π (App. D: 0.1, point mass 1.0)")
     add("--g-hidden", type=hidden_sizes, help="widths of g, e.g. 32,32, or linear (App. D)")
+    add("--disc-weight-decay", type=float, help="L2 penalty on g and h (default 0)")
     add("--n-steps", type=positive_int, help="TRPO steps per env per update (batch / envs)")
     add("--eval-episodes", type=positive_int, default=20, help="episodes per final score")
     add("--checkpoints", type=positive_int, default=10, help="checkpoints per training phase")

@@ -15,8 +15,10 @@ from airl_wrappers.cli_plot import _pyplot, _save  # the CLI's figure set-up and
 from airl_wrappers.envs import point_maze as maze
 
 
-def plot_maze_reward(reward_path: Path, out: Path, resolution: int = 120) -> Path:
-    """g over the arena, beside the train and test barriers, as one PNG at ``out``."""
+def plot_maze_reward(
+    reward_path: Path, out: Path, resolution: int = 120, test_variant: str = "test"
+) -> Path:
+    """g over the arena, with the train and the ``test_variant`` barrier, as one PNG at ``out``."""
     plt = _pyplot()
     from matplotlib.patches import Rectangle
 
@@ -28,7 +30,7 @@ def plot_maze_reward(reward_path: Path, out: Path, resolution: int = 120) -> Pat
     grid = np.stack(np.meshgrid(axis, axis), axis=-1).reshape(-1, 2)
     g = reward.g(grid).reshape(resolution, resolution)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.4))
-    for ax, variant in zip(axes, ("train", "test"), strict=True):
+    for ax, variant in zip(axes, ("train", test_variant), strict=True):
         image = ax.imshow(g, origin="lower", extent=(lo, hi, lo, hi), cmap="viridis")
         b_lo, b_hi = maze.BARRIER_SPANS[variant]
         t = maze.WALL_HALF_THICKNESS

@@ -2,6 +2,7 @@
 
     python -m benchmarks.transfer --task pointmaze --seeds 5
     python -m benchmarks.transfer --task ant --seeds 5 --steps 500000 --transfer-steps 500000
+    python -m benchmarks.transfer --task pointmaze-validation --seeds 2 --disc-weight-decay 1e-3
 
 Methods, each scored by the TRUE return of its final policy on the test env (deterministic
 actions, ``--eval-episodes`` episodes):
@@ -108,6 +109,11 @@ TASKS: dict[str, Task] = {
         normalize=True,
     ),
 }
+# The maze with the validation barrier as the test env: settings are chosen on this one, so
+# that the test maze scores only the final choice (never tune on the test environment).
+TASKS["pointmaze-validation"] = replace(
+    TASKS["pointmaze"], test_id="airl_wrappers/PointMazeValidation-v0"
+)
 METHODS = ("airl_state_only", "airl_state_action", "gail", "oracle", "random")
 
 
@@ -151,8 +157,11 @@ def settings_of(args: argparse.Namespace) -> tuple[Task, dict[str, Any]]:
             setattr(task, name, getattr(args, name))
     task.trpo = with_n_steps(task.trpo, args.n_steps, task.n_envs)
     settings = asdict(task) | {"task": args.task, "eval_episodes": args.eval_episodes}
-    if args.demos is not None:  # only when given, so the shipped demos' grids keep their hash
+    # Only when given, so that the grids run without them keep their hash.
+    if args.demos is not None:
         settings["demos"] = str(args.demos)
+    if args.disc_weight_decay is not None:
+        settings["disc_weight_decay"] = args.disc_weight_decay
     return task, json.loads(json.dumps(settings, default=str))
 
 
@@ -168,6 +177,8 @@ def make_methods(
         run = workdir / method / f"seed{seed}"
         airl |= {"demonstrations": str(args.demos or demos_path(task.train_id)), "seed": seed}
         airl |= {"entropy_weight": task.entropy_weight, "replay_iterations": 20}
+        if args.disc_weight_decay is not None:
+            airl["disc_weight_decay"] = args.disc_weight_decay
         phase = Phase(task.train_id, task.steps, airl=airl, **common)
         if airl.get("discriminator") != "gail":
             phase.reward_out = run / "reward.airl"
@@ -249,8 +260,12 @@ def main(argv: list[str] | None = None) -> int:
     command = "python -m benchmarks.transfer " + " ".join(sys.argv[1:] if argv is None else argv)
     report(grid, summary, args.out, command, panels, args.seeds)
     reward = grid.workdir / "airl_state_only" / "seed0" / "reward.airl"
-    if args.task == "pointmaze" and reward.is_file():  # Fig. 4: the learned reward itself
-        print(f"maze reward -> {plot_maze_reward(reward, args.out / f'{grid.name}_reward.png')}")
+    if args.task.startswith("pointmaze") and reward.is_file():  # Fig. 4: the learned reward itself
+        variant = "validation" if args.task == "pointmaze-validation" else "test"
+        figure = plot_maze_reward(
+            reward, args.out / f"{grid.name}_reward.png", test_variant=variant
+        )
+        print(f"maze reward -> {figure}")
     return 0
 
 

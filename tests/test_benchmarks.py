@@ -254,3 +254,36 @@ def test_train_experts_other_algo_and_sampled_demos_reproduce(tmp_path: Path) ->
     assert entry["expert_algo"] == "trpo" and entry["stochastic_actions"] is True
     assert entry["command"].endswith("--algo trpo --stochastic")
     assert load_demonstrations(demos).metadata["deterministic"] is False
+
+
+class _Stop(Exception):
+    """Raised by a stand-in for train_phase once it has seen the phase it was given."""
+
+
+def test_validation_maze_and_weight_decay_reach_the_runs(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    phases: list[Phase] = []
+
+    def capture(workdir: Path, phase: Phase, seed: int) -> Any:
+        phases.append(phase)
+        raise _Stop
+
+    for module in (transfer, imitation):
+        monkeypatch.setattr(module, "train_phase", capture)
+    argv = ["--task", "pointmaze-validation", "--disc-weight-decay", "0.01"]
+    args = transfer.build_parser().parse_args(argv)
+    task, settings = transfer.settings_of(args)
+    assert task.test_id == "airl_wrappers/PointMazeValidation-v0"
+    assert task.train_id == transfer.TASKS["pointmaze"].train_id
+    assert settings["disc_weight_decay"] == 0.01
+    # Not given, it is not in the settings: the grids finished without it keep their hash.
+    _, plain = transfer.settings_of(transfer.build_parser().parse_args(["--task", "pointmaze"]))
+    assert "disc_weight_decay" not in plain
+    with pytest.raises(_Stop):
+        transfer.make_methods(task, tmp_path, args)["airl_state_only"](0)
+    argv = ["--env", "Pendulum-v1", "--methods", "gail", "--disc-weight-decay", "0.02"]
+    with pytest.raises(_Stop):
+        imitation.main([*argv, "--workdir", str(tmp_path / "im"), "--no-progress"])
+    assert [p.airl["disc_weight_decay"] for p in phases if p.airl] == [0.01, 0.02]
+    assert phases[0].env_id == task.train_id

@@ -22,7 +22,8 @@ MAZE_TRAIN = "airl_wrappers/PointMazeTrain-v0"
 MAZE_TEST = "airl_wrappers/PointMazeTest-v0"
 ANT = "airl_wrappers/Ant-v0"
 DISABLED_ANT = "airl_wrappers/DisabledAnt-v0"
-ALL_IDS = (MAZE_TRAIN, MAZE_TEST, ANT, DISABLED_ANT)
+MAZE_VALIDATION = "airl_wrappers/PointMazeValidation-v0"
+ALL_IDS = (MAZE_TRAIN, MAZE_TEST, MAZE_VALIDATION, ANT, DISABLED_ANT)
 
 # Waypoints through the gap at the left end (x ~ 0.05) or the right end (x ~ 0.5) of the
 # barrier at y = 0.3, then to the goal; "straight" heads for the goal directly.
@@ -125,7 +126,8 @@ def test_maze_spaces_and_velocity_option() -> None:
 
 
 def test_maze_geometry_matches_documented_numbers() -> None:
-    for env_id, span in ((MAZE_TRAIN, (0.2, 0.6)), (MAZE_TEST, (-0.1, 0.4))):
+    spans = {MAZE_TRAIN: (0.2, 0.6), MAZE_TEST: (-0.1, 0.4), MAZE_VALIDATION: (0.1, 0.45)}
+    for env_id, span in spans.items():
         env = gym.make(env_id)
         model = env.unwrapped.model  # type: ignore[attr-defined]
         barrier = model.geom("barrier")
@@ -148,7 +150,7 @@ def test_maze_geometry_matches_documented_numbers() -> None:
 def test_barrier_sits_on_opposite_sides() -> None:
     results = {
         (env_id, route): drive(env_id, route)
-        for env_id in (MAZE_TRAIN, MAZE_TEST)
+        for env_id in (MAZE_TRAIN, MAZE_TEST, MAZE_VALIDATION)
         for route in ROUTES
     }
     # Training maze: open on the left, blocked on the right; test maze: the reverse.
@@ -156,9 +158,13 @@ def test_barrier_sits_on_opposite_sides() -> None:
     assert results[MAZE_TRAIN, "right"][0] > 0.2
     assert results[MAZE_TEST, "right"][0] < 0.05
     assert results[MAZE_TEST, "left"][0] > 0.2
-    # The direct line to the goal crosses the barrier in both mazes.
-    assert results[MAZE_TRAIN, "straight"][0] > 0.2
-    assert results[MAZE_TEST, "straight"][0] > 0.2
+    # Validation maze: open at both ends, the right-hand way round the shorter.
+    assert results[MAZE_VALIDATION, "left"][0] < 0.05
+    assert results[MAZE_VALIDATION, "right"][0] < 0.05
+    assert results[MAZE_VALIDATION, "right"][1] > results[MAZE_VALIDATION, "left"][1]
+    # The direct line to the goal crosses the barrier in every maze.
+    for env_id in (MAZE_TRAIN, MAZE_TEST, MAZE_VALIDATION):
+        assert results[env_id, "straight"][0] > 0.2
     # Solving beats being stuck by a wide margin in the score of Table 1 (mean return).
     assert results[MAZE_TRAIN, "left"][1] > results[MAZE_TRAIN, "right"][1] + 15
     assert results[MAZE_TEST, "right"][1] > results[MAZE_TEST, "left"][1] + 15
@@ -179,7 +185,8 @@ def test_maze_reward_is_negative_distance_minus_control_cost() -> None:
 
 
 @pytest.mark.parametrize(
-    ("env_id", "horizon"), [(MAZE_TRAIN, 100), (MAZE_TEST, 100), (ANT, 500), (DISABLED_ANT, 500)]
+    ("env_id", "horizon"),
+    [(MAZE_TRAIN, 100), (MAZE_TEST, 100), (MAZE_VALIDATION, 100), (ANT, 500), (DISABLED_ANT, 500)],
 )
 def test_fixed_horizon_without_termination(env_id: str, horizon: int) -> None:
     env = gym.make(env_id)

@@ -15,6 +15,7 @@ id                                        horizon      what
 ========================================  ===========  =======================================
 ``airl_wrappers/PointMazeTrain-v0``       100          maze, way round the barrier on the left
 ``airl_wrappers/PointMazeTest-v0``        100          maze, way round the barrier on the right
+``airl_wrappers/PointMazeValidation-v0``  100          maze, gaps at both ends (model selection)
 ``airl_wrappers/Ant-v0``                  500          Gymnasium Ant-v5, AIRL reward settings
 ``airl_wrappers/DisabledAnt-v0``          500          same, two legs shrunk and disabled
 ========================================  ===========  =======================================
@@ -36,6 +37,11 @@ _SPECS: dict[str, tuple[str, int, dict[str, Any]]] = {
         "airl_wrappers.envs.point_maze:PointMazeEnv",
         100,
         {"variant": "test"},
+    ),
+    "airl_wrappers/PointMazeValidation-v0": (
+        "airl_wrappers.envs.point_maze:PointMazeEnv",
+        100,
+        {"variant": "validation"},
     ),
     "airl_wrappers/Ant-v0": ("airl_wrappers.envs.ant:AirlAntEnv", 500, {}),
     "airl_wrappers/DisabledAnt-v0": ("airl_wrappers.envs.ant:DisabledAntEnv", 500, {}),

@@ -7,6 +7,10 @@ a policy (or a shaped reward) that memorised the training route is blocked at te
 The frame is the usual top-down one: x grows to the right, y grows upwards. In training the
 barrier spans x in [0.2, 0.6] and the way round is on the left; in test it spans x in
 [-0.1, 0.4] and the way round is on the right, as in the paper's Fig. 3 caption.
+
+A third, "validation" maze is not in the paper: its barrier spans x in [0.1, 0.45] and leaves
+a gap at both ends, the right-hand way round being the shorter. Benchmarks choose their
+settings on it, so that the test maze only ever scores the final choice.
 """
 
 from __future__ import annotations
@@ -25,8 +29,13 @@ ARENA_MAX = 0.6
 START = (0.3, 0.0)
 GOAL = (0.3, 0.5)
 BARRIER_Y = 0.3
-# x-spans of the barrier, taken from the original code (rllab-era inverse_rl).
-BARRIER_SPANS: dict[str, tuple[float, float]] = {"train": (0.2, 0.6), "test": (-0.1, 0.4)}
+# x-spans of the barrier: train and test from the original code (rllab-era inverse_rl); the
+# validation span is ours (see the module docstring).
+BARRIER_SPANS: dict[str, tuple[float, float]] = {
+    "train": (0.2, 0.6),
+    "test": (-0.1, 0.4),
+    "validation": (0.1, 0.45),
+}
 WALL_HALF_THICKNESS = 0.02
 WALL_HALF_HEIGHT = 0.05
 PARTICLE_RADIUS = 0.03
