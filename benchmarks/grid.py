@@ -10,6 +10,7 @@ import io
 import json
 import os
 import platform
+import subprocess
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -41,6 +42,7 @@ class Grid:
                 "another --workdir, or delete that one to start over"
             )
         write_json(stored, self.settings)
+        self.code = code_version()
         self.results: dict[str, Record] = (
             json.loads(self.path.read_text()) if self.path.is_file() else {}
         )
@@ -89,7 +91,14 @@ class Grid:
         claim = self.workdir / key / "claim.pid"
         with self.locked():
             if key in self.results:
-                tqdm.write(f"skipping {key}: finished ({self.results[key]['return']:.2f})")
+                done = self.results[key]
+                tqdm.write(f"skipping {key}: finished ({done['return']:.2f})")
+                if done.get("code") != self.code:  # settings match, but the code may not
+                    tqdm.write(
+                        f"  note: {key} was run by code {done.get('code', 'unrecorded')}, this "
+                        f"is {self.code}; if a change since then alters results, delete "
+                        f"{self.workdir / key} and its entry in {self.path} to rerun it"
+                    )
                 return False
             if claim.is_file() and _alive(int(claim.read_text() or 0)):
                 tqdm.write(f"skipping {key}: process {claim.read_text()} is running it")
@@ -101,9 +110,27 @@ class Grid:
     def record(self, key: str, record: Record) -> None:
         """Add one finished run to ``results.json``, merged with what others finished."""
         with self.locked():
-            self.results[key] = record
+            self.results[key] = record | {"code": self.code}
             write_json(self.path, self.results)
             (self.workdir / key / "claim.pid").unlink(missing_ok=True)
+
+
+def code_version() -> str:
+    """The git commit of this checkout (``-dirty`` with uncommitted package or benchmark
+    changes), or the installed version outside git: which code produced a record."""
+    root = Path(__file__).resolve().parent.parent
+
+    def git(*args: str) -> str:
+        return subprocess.run(
+            ["git", *args], cwd=root, capture_output=True, text=True, check=True, timeout=30
+        ).stdout.strip()
+
+    try:
+        commit = git("rev-parse", "--short=12", "HEAD")
+        dirty = git("status", "--porcelain", "--", "airl_wrappers", "benchmarks")
+    except (OSError, subprocess.SubprocessError):
+        return f"airl-wrappers {version('airl-wrappers')}"
+    return commit + ("-dirty" if dirty else "")
 
 
 def _alive(pid: int) -> bool:
@@ -151,6 +178,7 @@ def report(
     write_json(out / f"{grid.name}.json", summary)
     packages = ("airl-wrappers", "stable-baselines3", "sb3-contrib", "gymnasium", "torch")
     info = {"command": command, "settings": grid.settings, "workdir": str(grid.workdir)}
+    info["code"] = grid.code  # each run's own is in "runs"
     info["runs"] = dict(sorted(grid.results.items()))
     info["versions"] = {p: version(p) for p in packages} | {"python": platform.python_version()}
     write_json(out / f"{grid.name}_settings.json", info)

@@ -177,7 +177,9 @@ def test_imitation_pendulum_smoke_and_rerun(tmp_path: Path, capsys: Any) -> None
     assert all(f"skipping {m}/seed0: finished" in second for m in imitation.METHODS)
 
 
-def test_grid_shares_pairs_between_processes_and_merges_their_results(tmp_path: Path) -> None:
+def test_grid_shares_pairs_between_processes_and_merges_their_results(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     ran: list[str] = []
 
     def method(name: str) -> Any:
@@ -205,6 +207,13 @@ def test_grid_shares_pairs_between_processes_and_merges_their_results(tmp_path: 
     records = ours.run(methods, 2)
     assert records is not None and [r["return"] for r in records["b"]] == [0.0, 7.0]
     assert len(ran) == 3  # nothing reran
+    # Every record says which code made it; one made by other code is flagged when skipped.
+    assert {r["code"] for r in ours.results.values()} == {ours.code}
+    assert ours.code and ours.code != "unrecorded"
+    ours.code = "0123abc"
+    capsys.readouterr()
+    assert ours.run(methods, 2) is not None
+    assert capsys.readouterr().out.count("was run by code") == 4
     # A claim left by a dead process is stale: the pair is taken over.
     (tmp_path / "a" / "seed2").mkdir(parents=True)
     (tmp_path / "a" / "seed2" / "claim.pid").write_text("999999999")
