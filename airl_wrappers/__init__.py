@@ -4,7 +4,7 @@ Learn a reward with :class:`AIRLCallback`, save it, and train on it with
 :class:`LearnedRewardWrapper`.
 """
 
-from airl_wrappers.callback import AIRLCallback, VariableHorizonWarning
+from airl_wrappers.callback import AIRLCallback
 from airl_wrappers.demonstrations import (
     Demonstrations,
     Episode,
@@ -17,6 +17,7 @@ from airl_wrappers.errors import (
     RewardFileError,
     SpaceMismatchError,
     UnsupportedAlgorithmError,
+    VariableHorizonWarning,
 )
 from airl_wrappers.formats import load_demonstrations
 from airl_wrappers.reward_file import LearnedReward, load_reward

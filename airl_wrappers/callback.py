@@ -8,8 +8,6 @@ returns and advantages, which SB3 computed before ``on_rollout_end``.
 
 from __future__ import annotations
 
-import copy
-import io
 import os
 import warnings
 from collections.abc import Sequence
@@ -22,30 +20,24 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize, unwrap_vec_normalize
 
-from airl_wrappers._io import atomic_write
+from airl_wrappers.callback_state import CallbackState
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
-from airl_wrappers.errors import AIRLError, UnsupportedAlgorithmError
+from airl_wrappers.errors import (
+    HORIZON_MESSAGE,
+    AIRLError,
+    UnsupportedAlgorithmError,
+    VariableHorizonWarning,
+)
 from airl_wrappers.formats import load_demonstrations
 from airl_wrappers.recorder import RolloutRecorder
-from airl_wrappers.replay import Rollout, RolloutReplay
+from airl_wrappers.replay import Rollout, RolloutReplay, rollout_rows
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
-from airl_wrappers.spaces import action_dim, check_supported, encode_actions, obs_dim
+from airl_wrappers.spaces import action_dim, check_supported, obs_dim
 
 
-class VariableHorizonWarning(UserWarning):
-    """Episodes end early, so the learned reward's constant offset acts as a survival bonus."""
-
-
-_HORIZON_MSG = (
-    "episodes end by true termination, so their lengths vary: the learned reward's constant "
-    "offset then means 'live longer' (if positive) or 'die sooner' (if negative), which the "
-    "discriminator does not control. Prefer fixed-horizon environments (no early termination)."
-)
-
-
-class AIRLCallback(BaseCallback):
+class AIRLCallback(CallbackState, BaseCallback):
     """Learn an AIRL reward while an SB3 on-policy algorithm (TRPO, PPO, A2C) trains on it.
 
     Args:
@@ -160,13 +152,10 @@ class AIRLCallback(BaseCallback):
         ):
             raise ValueError("the checkpoint's reward model was built for other spaces")
         expert = self.demonstrations.transitions()
-        self.expert: Rollout = {
-            "obs": expert.obs.reshape(len(expert), -1).astype(np.float32),
-            "next_obs": expert.next_obs.reshape(len(expert), -1).astype(np.float32),
-            "terminated": expert.terminated,
-            "g_acts": encode_actions(self.act_space, expert.acts),
-            "pi_acts": expert.acts.reshape(len(expert), -1).astype(np.float32),
-        }
+        # Demonstrations hold the executed actions: log π sees those too.
+        self.expert: Rollout = rollout_rows(
+            self.act_space, expert.obs, expert.next_obs, expert.terminated, expert.acts, expert.acts
+        )
         if expert.terminated.any():
             self._warn_horizon()
         self._allocate()
@@ -222,25 +211,22 @@ class AIRLCallback(BaseCallback):
 
     def _warn_horizon(self) -> None:
         if not self._warned_horizon:
-            warnings.warn(_HORIZON_MSG, VariableHorizonWarning, stacklevel=3)
+            warnings.warn(HORIZON_MESSAGE, VariableHorizonWarning, stacklevel=3)
             self._warned_horizon = True
 
     # --- at rollout end --------------------------------------------------------------------
     def _on_rollout_end(self) -> None:
         buf = self.algo.rollout_buffer
-        n, e = buf.buffer_size, buf.n_envs
         rec = self.recorder
-        if rec.t != n:
-            raise RuntimeError(f"AIRLCallback recorded {rec.t} steps of a {n}-step rollout")
-        rows = n * e
+        if rec.t != buf.buffer_size:
+            raise RuntimeError(
+                f"AIRLCallback recorded {rec.t} steps of a {buf.buffer_size}-step rollout"
+            )
+        # The env executed rec.acts (clipped); the buffer holds what the policy sampled.
         self.replay.add(
-            {
-                "obs": rec.obs.reshape(rows, -1).copy(),
-                "next_obs": rec.next_obs.reshape(rows, -1).copy(),
-                "terminated": rec.terminated.reshape(rows).copy(),
-                "g_acts": encode_actions(self.act_space, rec.acts.reshape(rows, -1)),
-                "pi_acts": buf.actions.reshape(rows, -1).astype(np.float32),
-            }
+            rollout_rows(
+                self.act_space, rec.obs, rec.next_obs, rec.terminated, rec.acts, buf.actions
+            )
         )
         metrics = self.train_discriminator()
         reward = self.relabel()
@@ -339,46 +325,3 @@ class AIRLCallback(BaseCallback):
             "env_id": self.demonstrations.metadata.get("env_id"),
         }
         return save_reward_file(path, self.reward_net, self.obs_space, self.act_space, extra)
-
-    def state_dict(self) -> dict[str, Any]:
-        """A snapshot of the reward model, optimizer, replay and sampling state.
-
-        Deep-copied: torch's own state dicts share storage with the live tensors, so a later
-        update would otherwise change a snapshot already taken.
-        """
-        assert self.reward_net is not None and self.trainer is not None
-        return copy.deepcopy(
-            {
-                "config": self.reward_net.config.to_dict(),
-                "reward_net": self.reward_net.state_dict(),
-                "optimizer": self.trainer.optimizer.state_dict(),
-                "replay": self.replay.state_dict(),
-                "generator": self.generator.get_state(),
-                "n_rounds": self.n_rounds,
-            }
-        )
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore :meth:`state_dict`; before ``learn`` it is applied once the model is known."""
-        if self.reward_net is None:
-            self._pending_state = state
-            self.state_only = bool(state["config"]["state_only"])
-            return
-        self._apply_state(state)
-
-    def _apply_state(self, state: dict[str, Any]) -> None:
-        assert self.reward_net is not None and self.trainer is not None
-        self.reward_net.load_state_dict(state["reward_net"])
-        self.trainer.optimizer.load_state_dict(state["optimizer"])
-        self.replay.load_state_dict(state["replay"])
-        self.generator.set_state(state["generator"])
-        self.n_rounds = int(state["n_rounds"])
-
-    def save_checkpoint(self, path: str | os.PathLike[str]) -> Path:
-        """Atomically write :meth:`state_dict` (tensors only; read back with weights_only)."""
-        state = self.state_dict()
-        return atomic_write(path, lambda handle: torch.save(state, handle))
-
-    def load_checkpoint(self, path: str | os.PathLike[str]) -> None:
-        data = io.BytesIO(Path(path).read_bytes())
-        self.load_state_dict(torch.load(data, weights_only=True, map_location="cpu"))

@@ -1,4 +1,4 @@
-"""Exceptions raised for bad input. Each message names the problem and the fix."""
+"""Exceptions raised for bad input, and warnings. Each message names the problem and the fix."""
 
 from __future__ import annotations
 
@@ -21,3 +21,14 @@ class RewardFileError(AIRLError, ValueError):
 
 class UnsupportedAlgorithmError(AIRLError, TypeError):
     """The SB3 algorithm cannot be used with the AIRL callback."""
+
+
+class VariableHorizonWarning(UserWarning):
+    """Episodes end early, so the learned reward's constant offset acts as a survival bonus."""
+
+
+HORIZON_MESSAGE = (
+    "episodes end by true termination, so their lengths vary: the learned reward's constant "
+    "offset then means 'live longer' (if positive) or 'die sooner' (if negative), which the "
+    "discriminator does not control. Prefer fixed-horizon environments (no early termination)."
+)

@@ -3,11 +3,38 @@
 from __future__ import annotations
 
 from collections import deque
+from typing import Any
 
 import numpy as np
 import torch
+from gymnasium import spaces
+
+from airl_wrappers.spaces import encode_actions
 
 Rollout = dict[str, np.ndarray]
+
+
+def rollout_rows(
+    act_space: spaces.Space[Any],
+    obs: np.ndarray,
+    next_obs: np.ndarray,
+    terminated: np.ndarray,
+    executed: np.ndarray,
+    sampled: np.ndarray,
+) -> Rollout:
+    """Transitions as flat rows (copies) in the columns the discriminator reads.
+
+    g sees the executed action, encoded (Box actions clipped to the bounds, as demonstrations
+    hold them); log π sees the action the policy sampled, which SB3's buffer stores unclipped.
+    """
+    n = np.asarray(terminated).size
+    return {
+        "obs": np.array(obs, dtype=np.float32).reshape(n, -1),
+        "next_obs": np.array(next_obs, dtype=np.float32).reshape(n, -1),
+        "terminated": np.array(terminated).reshape(n),
+        "g_acts": encode_actions(act_space, np.asarray(executed).reshape(n, -1)),
+        "pi_acts": np.array(sampled, dtype=np.float32).reshape(n, -1),
+    }
 
 
 class RolloutReplay:

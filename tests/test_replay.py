@@ -3,8 +3,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from gymnasium import spaces
 
-from airl_wrappers.replay import RolloutReplay
+from airl_wrappers.replay import RolloutReplay, rollout_rows
 
 
 def rollout(tag: int, n: int = 4) -> dict[str, np.ndarray]:
@@ -37,3 +38,27 @@ def test_rejects_bad_capacity_and_ragged_rollouts() -> None:
         RolloutReplay(0)
     with pytest.raises(ValueError, match="differ in length"):
         RolloutReplay(2).add({"obs": np.zeros((3, 1)), "terminated": np.zeros(2)})
+
+
+def test_rollout_rows_give_g_the_executed_action_and_log_pi_the_sampled_one() -> None:
+    # 2 steps x 2 envs of 1-D obs and 2-D actions in [-1, 1], laid out as SB3's buffer is.
+    obs = np.arange(4, dtype=np.float64).reshape(2, 2, 1)
+    sampled = np.array([[[2.0, -0.5], [0.25, -3.0]], [[0.0, 0.0], [1.5, 1.0]]])
+    executed = np.clip(sampled, -1, 1)
+    terminated = np.array([[False, True], [False, False]])
+    rows = rollout_rows(spaces.Box(-1, 1, (2,)), obs, obs + 10, terminated, executed, sampled)
+    np.testing.assert_array_equal(rows["obs"][:, 0], [0, 1, 2, 3])
+    np.testing.assert_array_equal(rows["next_obs"][:, 0], [10, 11, 12, 13])
+    np.testing.assert_array_equal(rows["terminated"], [False, True, False, False])
+    np.testing.assert_array_equal(rows["g_acts"][0], [1.0, -0.5])
+    np.testing.assert_array_equal(rows["pi_acts"][0], [2.0, -0.5])
+    np.testing.assert_array_equal(rows["pi_acts"][1], [0.25, -3.0])
+    assert all(v.dtype == np.float32 for k, v in rows.items() if k != "terminated")
+    obs[:] = -1  # the recorder reuses its arrays: the rows must be copies
+    assert rows["obs"][0, 0] == 0
+    # Discrete actions: one-hot for g, the index for log pi.
+    rows = rollout_rows(
+        spaces.Discrete(3), obs, obs, terminated, np.array([2, 0, 1, 1]), np.array([2, 0, 1, 1])
+    )
+    np.testing.assert_array_equal(rows["g_acts"][0], [0, 0, 1])
+    np.testing.assert_array_equal(rows["pi_acts"][:, 0], [2, 0, 1, 1])

@@ -1,0 +1,76 @@
+"""Snapshots of an AIRL callback's learning state, for checkpoints and exact resumes.
+
+A mixin of ``AIRLCallback``: the reward model, its optimizer, the replay of recent rollouts
+and the minibatch generator, which together make a resumed run continue as if never stopped.
+"""
+
+from __future__ import annotations
+
+import copy
+import io
+import os
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from airl_wrappers._io import atomic_write
+from airl_wrappers.discriminator import DiscriminatorTrainer
+from airl_wrappers.replay import RolloutReplay
+from airl_wrappers.reward_net import GAILNet, RewardNet
+
+
+class CallbackState:
+    """``state_dict`` / ``load_state_dict`` and their files, for the attributes below."""
+
+    reward_net: RewardNet | GAILNet | None
+    trainer: DiscriminatorTrainer | None
+    replay: RolloutReplay
+    generator: torch.Generator
+    n_rounds: int
+    state_only: bool
+    # Set by load_state_dict before the model is known; the callback applies it at set-up.
+    _pending_state: dict[str, Any] | None
+
+    def state_dict(self) -> dict[str, Any]:
+        """A snapshot of the reward model, optimizer, replay and sampling state.
+
+        Deep-copied: torch's own state dicts share storage with the live tensors, so a later
+        update would otherwise change a snapshot already taken.
+        """
+        assert self.reward_net is not None and self.trainer is not None
+        return copy.deepcopy(
+            {
+                "config": self.reward_net.config.to_dict(),
+                "reward_net": self.reward_net.state_dict(),
+                "optimizer": self.trainer.optimizer.state_dict(),
+                "replay": self.replay.state_dict(),
+                "generator": self.generator.get_state(),
+                "n_rounds": self.n_rounds,
+            }
+        )
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`state_dict`; before ``learn`` it is applied once the model is known."""
+        if self.reward_net is None:
+            self._pending_state = state
+            self.state_only = bool(state["config"]["state_only"])
+            return
+        self._apply_state(state)
+
+    def _apply_state(self, state: dict[str, Any]) -> None:
+        assert self.reward_net is not None and self.trainer is not None
+        self.reward_net.load_state_dict(state["reward_net"])
+        self.trainer.optimizer.load_state_dict(state["optimizer"])
+        self.replay.load_state_dict(state["replay"])
+        self.generator.set_state(state["generator"])
+        self.n_rounds = int(state["n_rounds"])
+
+    def save_checkpoint(self, path: str | os.PathLike[str]) -> Path:
+        """Atomically write :meth:`state_dict` (tensors only; read back with weights_only)."""
+        state = self.state_dict()
+        return atomic_write(path, lambda handle: torch.save(state, handle))
+
+    def load_checkpoint(self, path: str | os.PathLike[str]) -> None:
+        data = io.BytesIO(Path(path).read_bytes())
+        self.load_state_dict(torch.load(data, weights_only=True, map_location="cpu"))
