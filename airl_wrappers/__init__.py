@@ -1,7 +1,7 @@
 """AIRL (Fu, Luo & Levine, ICLR 2018) for Stable-Baselines3 and Gymnasium.
 
-Learn a reward with :class:`AIRLCallback`, save it, and train on it with
-:class:`LearnedRewardWrapper`.
+Learn a reward with `AIRLCallback`, save it, and train on it with
+`LearnedRewardWrapper`.
 """
 
 from airl_wrappers.callback import AIRLCallback

@@ -41,8 +41,8 @@ class AIRLCallback(CallbackState, BaseCallback):
     """Learn an AIRL reward while an SB3 on-policy algorithm (TRPO, PPO, A2C) trains on it.
 
     Args:
-        demonstrations: expert :class:`Demonstrations`, or a path: our ``.npz``, imitation's
-            saved trajectories or a Minari dataset (see :func:`load_demonstrations`).
+        demonstrations: expert `Demonstrations`, or a path: our ``.npz``, imitation's
+            saved trajectories or a Minari dataset (see `load_demonstrations`).
         state_only: g(s) (disentangled, transferable) rather than g(s, a).
         replay_iterations: how many recent rollouts serve as negatives (App. D: 20).
         entropy_weight: α in the policy reward f − α·log π; 1 gives log D − log(1 − D).

@@ -51,7 +51,7 @@ class CallbackState:
         )
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore :meth:`state_dict`; before ``learn`` it is applied once the model is known."""
+        """Restore `state_dict`; before ``learn`` it is applied once the model is known."""
         if self.reward_net is None:
             self._pending_state = state
             self.state_only = bool(state["config"]["state_only"])
@@ -67,7 +67,7 @@ class CallbackState:
         self.n_rounds = int(state["n_rounds"])
 
     def save_checkpoint(self, path: str | os.PathLike[str]) -> Path:
-        """Atomically write :meth:`state_dict` (tensors only; read back with weights_only)."""
+        """Atomically write `state_dict` (tensors only; read back with weights_only)."""
         state = self.state_dict()
         return atomic_write(path, lambda handle: torch.save(state, handle))
 

@@ -51,7 +51,7 @@ class Transitions:
 
 
 class Demonstrations:
-    """A list of expert :class:`Episode` s, with save/load and validation against spaces."""
+    """A list of expert `Episode` s, with save/load and validation against spaces."""
 
     def __init__(self, episodes: Sequence[Episode], metadata: dict[str, Any] | None = None):
         self.episodes = list(episodes)
@@ -189,7 +189,7 @@ class Demonstrations:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Demonstrations:
-        """Read a file written by :meth:`save`; refuses pickled content."""
+        """Read a file written by `save`; refuses pickled content."""
         path = Path(path)
         if not path.is_file():
             raise DemonstrationsError(f"demonstrations file {path} does not exist")

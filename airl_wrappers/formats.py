@@ -1,4 +1,4 @@
-"""Read other libraries' demonstration formats into :class:`Demonstrations`.
+"""Read other libraries' demonstration formats into `Demonstrations`.
 
 Nothing here imports imitation or Minari. The layouts, checked against imitation's
 ``data/serialize.py`` and ``data/huggingface_utils.py``, datasets 5.2 ``save_to_disk`` and
@@ -295,7 +295,7 @@ def _minari_arrow(data_dir: Path, fmt: str) -> list[tuple[np.ndarray, ...]]:
 
 
 def load_demonstrations(path: PathLike) -> Demonstrations:
-    """Read demonstrations in any format of :data:`FORMATS`, chosen by what is at ``path``."""
+    """Read demonstrations in any format of `FORMATS`, chosen by what is at ``path``."""
     path = Path(path)
     formats = "; ".join(FORMATS)
     if path.is_file():

@@ -212,7 +212,7 @@ class LearnedReward:
 
 
 def load_reward(path: str | os.PathLike[str]) -> LearnedReward:
-    """Load a reward file written by :meth:`AIRLCallback.save_reward`; never executes code."""
+    """Load a reward file written by `AIRLCallback.save_reward`; never executes code."""
     meta, tensors = read_reward_file(path)
     try:
         config = RewardNetConfig.from_dict(meta["config"])

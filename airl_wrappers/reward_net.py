@@ -13,7 +13,7 @@ from torch import nn
 
 @dataclass(frozen=True)
 class RewardNetConfig:
-    """Everything needed to rebuild a :class:`RewardNet` (stored in reward files)."""
+    """Everything needed to rebuild a `RewardNet` (stored in reward files)."""
 
     obs_dim: int
     act_dim: int

@@ -83,7 +83,7 @@ def space_to_dict(space: spaces.Space[Any]) -> dict[str, Any]:
 
 
 def space_from_dict(data: dict[str, Any]) -> spaces.Space[Any]:
-    """Inverse of :func:`space_to_dict`."""
+    """Inverse of `space_to_dict`."""
     if data["type"] == "Discrete":
         return spaces.Discrete(int(data["n"]), start=int(data.get("start", 0)))
     if data["type"] == "Box":
@@ -120,7 +120,7 @@ def check_spaces_match(
     actual: tuple[spaces.Space[Any], spaces.Space[Any]],
     fix: str,
 ) -> None:
-    """Raise :class:`SpaceMismatchError` naming the space that differs and how to fix it."""
+    """Raise `SpaceMismatchError` naming the space that differs and how to fix it."""
     for name, exp, act in zip(("observation", "action"), expected, actual, strict=True):
         why = spaces_differ(exp, act)
         if why is not None:

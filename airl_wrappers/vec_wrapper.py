@@ -10,7 +10,7 @@ from airl_wrappers.wrappers import RewardSource, check_reward_fits, resolve_rewa
 
 
 class LearnedRewardVecEnvWrapper(VecEnvWrapper):
-    """Batched :class:`LearnedRewardWrapper`: rewards g(s_t[, a_t]), env rewards in infos.
+    """Batched `LearnedRewardWrapper`: rewards g(s_t[, a_t]), env rewards in infos.
 
     Wrap the raw VecEnv and put any VecNormalize on top: the reward takes original
     observations.

@@ -15,12 +15,12 @@ RewardSource = LearnedReward | str | os.PathLike[str]
 
 
 def resolve_reward(reward: RewardSource) -> LearnedReward:
-    """A loaded reward from a path or a :class:`LearnedReward`."""
+    """A loaded reward from a path or a `LearnedReward`."""
     return reward if isinstance(reward, LearnedReward) else load_reward(reward)
 
 
 def check_reward_fits(reward: LearnedReward, observation_space: Any, action_space: Any) -> None:
-    """Raise :class:`SpaceMismatchError` if the env's spaces are not the reward's."""
+    """Raise `SpaceMismatchError` if the env's spaces are not the reward's."""
     check_spaces_match(
         "this reward does not fit the environment",
         (reward.observation_space, reward.action_space),
