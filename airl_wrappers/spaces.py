@@ -105,6 +105,8 @@ def spaces_differ(expected: spaces.Space[Any], actual: spaces.Space[Any]) -> str
             return f"{actual} instead of {expected}"
         return None
     assert isinstance(expected, spaces.Box) and isinstance(actual, spaces.Box)
+    # dtype is not compared: the reward model reads every observation as float32, so a reward
+    # learned on float64 observations serves float32 ones (and the reverse) unchanged.
     if expected.shape != actual.shape:
         return f"shape {actual.shape} instead of {expected.shape}"
     if not (
