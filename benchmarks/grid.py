@@ -29,12 +29,20 @@ from benchmarks.common import Record, read_curve, write_json
 class Grid:
     """The runs of one work directory: finished records in ``results.json``, settings fixed."""
 
-    def __init__(self, workdir: Path | None, name: str, settings: Mapping[str, Any]) -> None:
+    def __init__(
+        self,
+        workdir: Path | None,
+        name: str,
+        settings: Mapping[str, Any],
+        out_name: str | None = None,
+    ) -> None:
+        """``name`` (with the settings' hash) names the default work directory, ``out_name``
+        (default ``name``) the outputs."""
         self.settings = json.loads(json.dumps(settings, default=str))
         digest = hashlib.sha256(json.dumps(self.settings, sort_keys=True).encode()).hexdigest()
         # Other settings get another default directory, so they never share checkpoints.
         self.workdir = workdir or Path("runs/benchmarks") / f"{name}-{digest[:8]}"
-        self.name, self.path = name, self.workdir / "results.json"
+        self.name, self.path = out_name or name, self.workdir / "results.json"
         stored = self.workdir / "settings.json"
         if stored.is_file() and json.loads(stored.read_text()) != self.settings:
             raise SystemExit(

@@ -239,9 +239,10 @@ def main(argv: list[str] | None = None) -> int:
             parser.error(str(err))
     args.methods = list(dict.fromkeys([*args.methods, "oracle", "random"]))  # the scale's ends
     torch.set_num_threads(args.threads)  # tiny networks: more threads only contend
-    grid = Grid(args.workdir, f"transfer_{args.task}", settings)
-    if args.demos is not None:  # outputs beside, not over, the shipped demos' table
-        grid.name += f"_{args.demos.parent.name}"
+    name = f"transfer_{args.task}"
+    # Other demonstrations: outputs beside, not over, the shipped demos' table.
+    out_name = name if args.demos is None else f"{name}_{args.demos.parent.name}"
+    grid = Grid(args.workdir, name, settings, out_name)
     records = grid.run(make_methods(task, grid.workdir, args), args.seeds)
     if records is None:  # other processes are still running part of the grid
         return 0

@@ -296,3 +296,12 @@ def test_validation_maze_and_weight_decay_reach_the_runs(
         imitation.main([*argv, "--workdir", str(tmp_path / "im"), "--no-progress"])
     assert [p.airl["disc_weight_decay"] for p in phases if p.airl] == [0.01, 0.02]
     assert phases[0].env_id == task.train_id
+
+
+def test_grid_output_name_leaves_the_work_directory_alone(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    plain, other = Grid(None, "t", {"x": 1}), Grid(None, "t", {"x": 1}, out_name="t_soft")
+    assert plain.workdir == other.workdir and plain.workdir.name.startswith("t-")
+    assert (plain.name, other.name) == ("t", "t_soft")
