@@ -40,9 +40,19 @@ RUN_OUT="$OUT/mlp_g" run benchmarks.imitation --env Swimmer-v5 --seeds 3 --polic
   --steps 500000 --g-hidden 32,32 --methods airl_state_only airl_state_action
 RUN_OUT="$OUT/mlp_g" run benchmarks.imitation --env HalfCheetah-v5 --seeds 3 --policy-reward g \
   --steps 500000 --g-hidden 32,32 --methods airl_state_only airl_state_action
-# Not reached in the first session (2 cores): from here on the next one takes over.
 # The disabled ant at 0.3 of App. D's budget, batches of 5000 so that it still gets 60 TRPO
 # updates per phase.
 run benchmarks.transfer --task ant --seeds 3 --steps 300000 --transfer-steps 300000 \
   --n-steps 5000 --policy-reward g --g-hidden 32,32
-run benchmarks.imitation --env Ant-v5 --seeds 3 --policy-reward g --steps 500000 --g-hidden 32,32
+# The maze's state-only reward did not transfer. A fix is chosen on the validation maze (gaps at
+# both ends), never on the test maze: an L2 penalty on g and h, 2 seeds per value...
+for wd in 0 1e-3 1e-2 1e-1; do
+  RUN_OUT="$OUT/maze_validation/wd$wd" run benchmarks.transfer --task pointmaze-validation \
+    --seeds 2 --methods airl_state_only --disc-weight-decay "$wd"
+done
+# ...and the value with the best mean there (1e-2) is scored once on the test maze, every
+# method with it; 3 seeds (--seeds 5 later adds seeds 3 and 4 to the same grid).
+RUN_OUT="$OUT/maze_wd" run benchmarks.transfer --task pointmaze --seeds 3 --disc-weight-decay 1e-2
+# Ant-v5 imitation with the 2x32 g; no same-budget TRPO row (the session's 2 cores ran out).
+run benchmarks.imitation --env Ant-v5 --seeds 3 --policy-reward g --steps 500000 --g-hidden 32,32 \
+  --methods airl_state_only airl_state_action gail
