@@ -10,9 +10,34 @@ from pathlib import Path
 
 import numpy as np
 
-from airl_wrappers import load_reward
+from airl_wrappers import LearnedReward, load_reward
 from airl_wrappers.cli_plot import _pyplot, _save  # the CLI's figure set-up and saving
 from airl_wrappers.envs import point_maze as maze
+from airl_wrappers.tabular import pearson
+
+
+def _arena(resolution: int) -> np.ndarray:
+    """(resolution², 2) grid of (x, y) over the arena."""
+    axis = np.linspace(maze.ARENA_MIN, maze.ARENA_MAX, resolution)
+    return np.stack(np.meshgrid(axis, axis), axis=-1).reshape(-1, 2)
+
+
+def _maze_reward(reward_path: Path) -> LearnedReward:
+    reward = load_reward(reward_path)
+    if not reward.state_only or reward.observation_space.shape != (2,):
+        raise SystemExit(f"{reward_path}: a maze heat-map needs a state-only reward of (x, y)")
+    return reward
+
+
+def true_reward_correlation(reward_path: Path, resolution: int = 61) -> float:
+    """Pearson r of g(x, y) and the maze's true reward −‖(x, y) − goal‖ over the arena.
+
+    1 means g is the true reward up to scale and a constant (what §5 says g recovers);
+    it does not depend on the barrier, so it scores the reward without any maze's policy.
+    """
+    grid = _arena(resolution)
+    distance = np.linalg.norm(grid - np.asarray(maze.GOAL), axis=1)
+    return pearson(_maze_reward(reward_path).g(grid), -distance)
 
 
 def plot_maze_reward(
@@ -22,12 +47,9 @@ def plot_maze_reward(
     plt = _pyplot()
     from matplotlib.patches import Rectangle
 
-    reward = load_reward(reward_path)
-    if not reward.state_only or reward.observation_space.shape != (2,):
-        raise SystemExit(f"{reward_path}: a maze heat-map needs a state-only reward of (x, y)")
+    reward = _maze_reward(reward_path)
     lo, hi = maze.ARENA_MIN, maze.ARENA_MAX
-    axis = np.linspace(lo, hi, resolution)
-    grid = np.stack(np.meshgrid(axis, axis), axis=-1).reshape(-1, 2)
+    grid = _arena(resolution)
     g = reward.g(grid).reshape(resolution, resolution)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.4))
     for ax, variant in zip(axes, ("train", test_variant), strict=True):
@@ -39,7 +61,9 @@ def plot_maze_reward(
         ax.plot(*maze.GOAL, "*", color="#22dd33", markersize=16, markeredgecolor="black")
         ax.set(title=f"g(x, y) with the {variant} barrier", xlabel="x", ylabel="y")
         fig.colorbar(image, ax=ax)
-    fig.suptitle(f"learned state-only reward ({reward_path.parent.name}); o start, * goal")
+    r = true_reward_correlation(reward_path)
+    title = f"learned state-only reward ({reward_path.parent.name}; r = {r:.2f} with the true"
+    fig.suptitle(f"{title} reward); o start, * goal")
     return _save(fig, out)
 
 
@@ -50,6 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=default)
     args = parser.parse_args(argv)
     print(f"maze reward -> {plot_maze_reward(args.reward, args.out)}")
+    print(f"correlation with the true reward: {true_reward_correlation(args.reward):.3f}")
     return 0
 
 

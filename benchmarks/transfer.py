@@ -60,7 +60,7 @@ from benchmarks.common import (
     with_n_steps,
 )
 from benchmarks.grid import Grid, Panel, report, summarize
-from benchmarks.maze_figure import plot_maze_reward
+from benchmarks.maze_figure import plot_maze_reward, true_reward_correlation
 
 
 @dataclass
@@ -249,6 +249,14 @@ def main(argv: list[str] | None = None) -> int:
     low = float(np.mean([row["return"] for row in records["random"]]))
     high = float(np.mean([row["return"] for row in records["oracle"]]))
     summary = summarize(records, low, high)
+    if args.task.startswith("pointmaze"):  # how close each state-only g is to the true reward
+        rewards = [
+            grid.workdir / "airl_state_only" / f"seed{k}" / "reward.airl" for k in range(args.seeds)
+        ]
+        if "airl_state_only" in summary and all(r.is_file() for r in rewards):
+            summary["airl_state_only"]["true_reward_correlation"] = [
+                round(true_reward_correlation(r), 4) for r in rewards
+            ]
     irl = [(m, "irl") for m in ("airl_state_only", "airl_state_action", "gail") if m in records]
     test = [(m, "reopt") for m in ("airl_state_only", "airl_state_action") if m in records]
     levels = {"random": low}

@@ -9,7 +9,9 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 import pytest
+import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
 import airl_wrappers.data
@@ -157,6 +159,7 @@ def test_transfer_pointmaze_smoke_and_rerun(tmp_path: Path, capsys: Any) -> None
     summary = check_outputs(tmp_path / "out", "transfer_pointmaze", methods)
     assert summary["oracle"]["normalized"] == 1.0 and summary["random"]["normalized"] == 0.0
     assert summary["airl_state_only"]["steps"] == 4096
+    assert -1 <= summary["airl_state_only"]["true_reward_correlation"][0] <= 1
     assert "skipping" not in first
     assert all(f"skipping {m}/seed0: finished" in second for m in methods)
     assert (tmp_path / "work" / "airl_state_only" / "seed0" / "reward.airl").is_file()
@@ -234,6 +237,29 @@ def test_maze_figure_draws_a_state_only_reward_and_refuses_others(tmp_path: Path
         else:
             with pytest.raises(SystemExit, match="state-only"):
                 maze_figure.plot_maze_reward(path, out)
+
+
+def test_true_reward_correlation_is_pearson_r_of_g_and_minus_distance(tmp_path: Path) -> None:
+    env = gym.make("airl_wrappers/PointMazeTrain-v0")
+    # Linear g on raw (x, y): g = a * y + b. Pearson r ignores a > 0 and b, and flips with a < 0.
+    r = {}
+    for a, b in ((1.0, 0.0), (3.0, 1.0), (-1.0, 0.0)):
+        net = RewardNet(RewardNetConfig(2, 2, True, 0.99, (), (8,)))
+        with torch.no_grad():
+            net.g_net[0].weight.copy_(torch.tensor([[0.0, a]]))
+            net.g_net[0].bias.fill_(b)
+        path = save_reward_file(
+            tmp_path / f"{a}.airl", net, env.observation_space, env.action_space
+        )
+        r[a, b] = maze_figure.true_reward_correlation(path, resolution=5)
+    # By hand: the 5 x 5 grid of the arena, and r of y with -||p - goal||.
+    axis = np.linspace(-0.1, 0.6, 5)
+    x, y = (v.ravel() for v in np.meshgrid(axis, axis))
+    expected = np.corrcoef(y, -np.hypot(x - 0.3, y - 0.5))[0, 1]
+    assert 0.5 < expected < 1  # closer to the goal's row is better, mostly
+    assert r[1.0, 0.0] == pytest.approx(expected, abs=1e-6)
+    assert r[3.0, 1.0] == pytest.approx(expected, abs=1e-6)
+    assert r[-1.0, 0.0] == pytest.approx(-expected, abs=1e-6)
 
 
 def test_tables_put_our_summary_beside_the_papers_numbers(tmp_path: Path) -> None:
