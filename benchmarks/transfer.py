@@ -25,7 +25,10 @@ score. One exception is on record: the maze's MLP g replaced a linear g after on
 linear one had been scored (docs/results.md, "what we tried"). Writes
 ``OUT/transfer_<task>.json``, the settings beside it, the learning curves (CSV) and a figure of
 them (PNG); for the maze, also seed 0's state-only reward as a heat-map
-(``transfer_pointmaze_reward.png``, like the paper's Fig. 4). Runs checkpoint under
+(``transfer_pointmaze_reward.png``, like the paper's Fig. 4) and each seed's Pearson r of g
+with the true reward (``true_reward_correlation``). ``--task pointmaze-validation`` re-optimises
+on a third maze instead (``PointMazeValidation-v0``), for choosing settings such as
+``--disc-weight-decay`` without the test maze. Runs checkpoint under
 ``--workdir``; rerunning the same command skips finished (method, seed) pairs and resumes the
 others from their last checkpoint. Started once per core, the copies share the grid out (each
 takes a pair no live copy holds); the last one to finish writes the summary.
