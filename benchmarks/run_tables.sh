@@ -51,8 +51,8 @@ for wd in 0 1e-3 1e-2 1e-1; do
     --seeds 2 --methods airl_state_only --disc-weight-decay "$wd"
 done
 # ...and the value with the best mean there (1e-2) is scored once on the test maze, every
-# method with it; 3 seeds (--seeds 5 later adds seeds 3 and 4 to the same grid).
-RUN_OUT="$OUT/maze_wd" run benchmarks.transfer --task pointmaze --seeds 3 --disc-weight-decay 1e-2
+# method with it.
+RUN_OUT="$OUT/maze_wd" run benchmarks.transfer --task pointmaze --seeds 5 --disc-weight-decay 1e-2
 # Ant-v5 imitation with the 2x32 g, at 300k steps and without the same-budget TRPO row: what
 # the session's 2 cores had left.
 run benchmarks.imitation --env Ant-v5 --seeds 3 --policy-reward g --steps 300000 --g-hidden 32,32 \
