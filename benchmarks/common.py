@@ -80,6 +80,16 @@ def add_common_flags(parser: argparse.ArgumentParser) -> None:
     add("--no-progress", action="store_true", help="no SB3 progress bars")
 
 
+def optional_airl_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """AIRLCallback arguments of the flags given on the command line (``--disc-weight-decay``).
+
+    They go into a grid's settings and into every AIRL run alike. A flag left out is left out
+    of both, so the grids run before it existed keep their settings hash.
+    """
+    given = {"disc_weight_decay": args.disc_weight_decay}
+    return {key: value for key, value in given.items() if value is not None}
+
+
 def with_n_steps(trpo: dict[str, Any], n_steps: int | None, n_envs: int) -> dict[str, Any]:
     """TRPO keyword arguments with another rollout length (``None``: unchanged)."""
     if n_steps is None:

@@ -54,6 +54,7 @@ from benchmarks.common import (
     Phase,
     Record,
     add_common_flags,
+    optional_airl_kwargs,
     positive_int,
     train_phase,
     true_return,
@@ -130,8 +131,7 @@ def main(argv: list[str] | None = None) -> int:
     except (FileNotFoundError, KeyError) as err:
         parser.error(f"{err}" if isinstance(err, FileNotFoundError) else f"{err} not in manifest")
     settings = asdict(config) | {"env": args.env, "eval_episodes": args.eval_episodes}
-    if args.disc_weight_decay is not None:  # only when given: older grids keep their hash
-        settings["disc_weight_decay"] = args.disc_weight_decay
+    settings |= optional_airl_kwargs(args)
     torch.set_num_threads(args.threads)  # tiny networks: more threads only contend
     grid = Grid(args.workdir, f"imitation_{args.env.replace('/', '__')}", settings)
 
@@ -141,8 +141,7 @@ def main(argv: list[str] | None = None) -> int:
             if key != "trpo":
                 airl_kwargs = airl | {"demonstrations": str(demos), "seed": seed}
                 airl_kwargs |= {"entropy_weight": config.entropy_weight, "replay_iterations": 20}
-                if args.disc_weight_decay is not None:
-                    airl_kwargs["disc_weight_decay"] = args.disc_weight_decay
+                airl_kwargs |= optional_airl_kwargs(args)
             phase = Phase(
                 args.env,
                 config.steps,

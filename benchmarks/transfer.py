@@ -57,6 +57,7 @@ from benchmarks.common import (
     RandomPolicy,
     Record,
     add_common_flags,
+    optional_airl_kwargs,
     positive_int,
     train_phase,
     true_return,
@@ -163,8 +164,7 @@ def settings_of(args: argparse.Namespace) -> tuple[Task, dict[str, Any]]:
     # Only when given, so that the grids run without them keep their hash.
     if args.demos is not None:
         settings["demos"] = str(args.demos)
-    if args.disc_weight_decay is not None:
-        settings["disc_weight_decay"] = args.disc_weight_decay
+    settings |= optional_airl_kwargs(args)
     return task, json.loads(json.dumps(settings, default=str))
 
 
@@ -180,8 +180,7 @@ def make_methods(
         run = workdir / method / f"seed{seed}"
         airl |= {"demonstrations": str(args.demos or demos_path(task.train_id)), "seed": seed}
         airl |= {"entropy_weight": task.entropy_weight, "replay_iterations": 20}
-        if args.disc_weight_decay is not None:
-            airl["disc_weight_decay"] = args.disc_weight_decay
+        airl |= optional_airl_kwargs(args)
         phase = Phase(task.train_id, task.steps, airl=airl, **common)
         if airl.get("discriminator") != "gail":
             phase.reward_out = run / "reward.airl"
