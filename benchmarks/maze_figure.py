@@ -15,6 +15,9 @@ from airl_wrappers.cli_plot import _pyplot, _save  # the CLI's figure set-up and
 from airl_wrappers.envs import point_maze as maze
 from airl_wrappers.tabular import pearson
 
+# Grid points per axis for the correlation: coarser than the figure's, and the same everywhere.
+CORRELATION_RESOLUTION = 61
+
 
 def _arena(resolution: int) -> np.ndarray:
     """(resolution², 2) grid of (x, y) over the arena."""
@@ -29,15 +32,19 @@ def _maze_reward(reward_path: Path) -> LearnedReward:
     return reward
 
 
-def true_reward_correlation(reward_path: Path, resolution: int = 61) -> float:
+def true_reward_correlation(reward_path: Path, resolution: int = CORRELATION_RESOLUTION) -> float:
     """Pearson r of g(x, y) and the maze's true reward −‖(x, y) − goal‖ over the arena.
 
     1 means g is the true reward up to scale and a constant (what §5 says g recovers);
     it does not depend on the barrier, so it scores the reward without any maze's policy.
     """
+    return _correlation(_maze_reward(reward_path), resolution)
+
+
+def _correlation(reward: LearnedReward, resolution: int) -> float:
     grid = _arena(resolution)
     distance = np.linalg.norm(grid - np.asarray(maze.GOAL), axis=1)
-    return pearson(_maze_reward(reward_path).g(grid), -distance)
+    return pearson(reward.g(grid), -distance)
 
 
 def plot_maze_reward(
@@ -61,7 +68,7 @@ def plot_maze_reward(
         ax.plot(*maze.GOAL, "*", color="#22dd33", markersize=16, markeredgecolor="black")
         ax.set(title=f"g(x, y) with the {variant} barrier", xlabel="x", ylabel="y")
         fig.colorbar(image, ax=ax)
-    r = true_reward_correlation(reward_path)
+    r = _correlation(reward, CORRELATION_RESOLUTION)
     title = f"learned state-only reward ({reward_path.parent.name}; r = {r:.2f} with the true"
     fig.suptitle(f"{title} reward); o start, * goal")
     return _save(fig, out)

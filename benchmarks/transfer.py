@@ -251,7 +251,9 @@ def main(argv: list[str] | None = None) -> int:
     low = float(np.mean([row["return"] for row in records["random"]]))
     high = float(np.mean([row["return"] for row in records["oracle"]]))
     summary = summarize(records, low, high)
-    if args.task.startswith("pointmaze"):  # how close each state-only g is to the true reward
+    # The maze envs are registered with the barrier's variant; the ants have none.
+    maze_variant = gym.spec(task.test_id).kwargs.get("variant")
+    if maze_variant is not None:  # how close each state-only g is to the true reward
         rewards = [
             grid.workdir / "airl_state_only" / f"seed{k}" / "reward.airl" for k in range(args.seeds)
         ]
@@ -271,10 +273,9 @@ def main(argv: list[str] | None = None) -> int:
     command = "python -m benchmarks.transfer " + " ".join(sys.argv[1:] if argv is None else argv)
     report(grid, summary, args.out, command, panels, args.seeds)
     reward = grid.workdir / "airl_state_only" / "seed0" / "reward.airl"
-    if args.task.startswith("pointmaze") and reward.is_file():  # Fig. 4: the learned reward itself
-        variant = "validation" if args.task == "pointmaze-validation" else "test"
+    if maze_variant is not None and reward.is_file():  # Fig. 4: the learned reward itself
         figure = plot_maze_reward(
-            reward, args.out / f"{grid.name}_reward.png", test_variant=variant
+            reward, args.out / f"{grid.name}_reward.png", test_variant=maze_variant
         )
         print(f"maze reward -> {figure}")
     return 0
