@@ -37,6 +37,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("--env", default="Pendulum-v1")
     parser.add_argument("--seeds", type=positive_int, default=3)
+    parser.add_argument(
+        "--first-seed", type=int, default=0, help="seeds FIRST..FIRST+N-1 (selection runs: 10)"
+    )
     parser.add_argument("--steps", type=positive_int, default=500_000, help="each phase")
     add_common_flags(parser)
     args = parser.parse_args(argv)
@@ -49,13 +52,16 @@ def main(argv: list[str] | None = None) -> int:
             overrides[name] = getattr(args, name)
     settings = {"env": args.env, "steps": args.steps, "eval_episodes": args.eval_episodes}
     settings |= {"overrides": overrides} if overrides else {}
+    settings |= {"first_seed": args.first_seed} if args.first_seed else {}
     name = f"defaults_{args.env.replace('/', '__')}"
     tag = "".join(f"_{key}-{value}" for key, value in overrides.items()).replace(" ", "")
+    tag += f"_seeds{args.first_seed}+" if args.first_seed else ""
     grid = Grid(args.workdir, name, settings, name + tag)
     common = {"n_envs": 1, "trpo": {}, "checkpoints": args.checkpoints}
     common |= {"progress": not args.no_progress}
 
-    def run(seed: int) -> Record:
+    def run(index: int) -> Record:
+        seed = args.first_seed + index
         root = grid.workdir / "airl" / f"seed{seed}"
         kwargs = {"demonstrations": str(demos), "seed": seed} | overrides
         phase = Phase(args.env, args.steps, airl=kwargs, reward_out=root / "reward.airl", **common)
@@ -64,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
         phase = Phase(args.env, args.steps, reward=root / "reward.airl", **common)
         reopt = train_phase(root / "reopt", phase, seed + 1)  # a fresh policy, another seed
         reopt_mean, reopt_std = true_return(reopt, args.env, args.eval_episodes, seed)
-        return {"return": mean, "return_std": std, "steps": args.steps} | {
+        return {"return": mean, "return_std": std, "steps": args.steps, "seed": seed} | {
             "reopt_return": reopt_mean,
             "reopt_return_std": reopt_std,
         }
@@ -78,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = summarize(records, low, high)
     command = "python -m benchmarks.defaults " + " ".join(sys.argv[1:] if argv is None else argv)
     panels = [(f"defaults on {args.env}", [("airl", "irl"), ("airl", "reopt")], {"expert": high})]
-    report(grid, summary, args.out, command, panels, args.seeds)
+    report(grid, summary, args.out, command, panels, args.seeds, args.first_seed)
     return 0
 
 

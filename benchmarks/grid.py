@@ -181,8 +181,12 @@ def report(
     command: str,
     panels: Sequence[Panel],
     seeds: int,
+    first_seed: int = 0,
 ) -> None:
-    """Write OUT/<name>.json, <name>_settings.json, <name>_curves.csv/.png, print a table."""
+    """Write OUT/<name>.json, <name>_settings.json, <name>_curves.csv/.png, print a table.
+
+    Curves are read from ``workdir/<method>/seed<k>`` for k in first_seed..first_seed+seeds-1.
+    """
     write_json(out / f"{grid.name}.json", summary)
     packages = ("airl-wrappers", "stable-baselines3", "sb3-contrib", "gymnasium", "torch")
     info = {"command": command, "settings": grid.settings, "workdir": str(grid.workdir)}
@@ -192,7 +196,7 @@ def report(
     write_json(out / f"{grid.name}_settings.json", info)
     rows = []
     for method in summary:
-        for seed in range(seeds):
+        for seed in range(first_seed, first_seed + seeds):
             for path in sorted((grid.workdir / method / f"seed{seed}").glob("*/curve.csv")):
                 for steps, ret, n in read_curve(path):
                     rows.append([method, seed, path.parent.name, steps, ret, n])
