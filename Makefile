@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 PYTEST_ARGS ?=
 
-.PHONY: install demo test test-all smoke lint docs dist clean
+.PHONY: install demo test test-slow test-all smoke lint docs dist clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -22,12 +22,19 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -q -m "not slow" $(PYTEST_ARGS)
 
+# The slow end-to-end tests alone (CI runs them after the fast set).
+test-slow: $(STAMP)
+	$(PY) -m pytest -q -m slow $(PYTEST_ARGS)
+
 test-all: $(STAMP)
 	$(PY) -m pytest -q $(PYTEST_ARGS)
 
-# One short end-to-end run: the quickstart pipeline with tiny budgets.
+# One short end-to-end run: the quickstart pipeline with tiny budgets (it must run through),
+# then the learning check, which fails if the learned reward does not rank the expert's states
+# first or a fresh learner on it does not beat random by a clear margin.
 smoke: $(STAMP)
 	$(PY) examples/quickstart.py --quick
+	$(PY) -m pytest -q tests/test_learning.py
 
 lint: $(STAMP)
 	$(PY) -m ruff check airl_wrappers tests examples benchmarks

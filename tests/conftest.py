@@ -2,11 +2,53 @@
 
 from __future__ import annotations
 
+import subprocess
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from airl_wrappers import Demonstrations, collect_demonstrations
+
+ROOT = Path(__file__).resolve().parents[1]
+# Hypothesis keeps no example database: no .hypothesis/ in the checkout, and no test whose
+# outcome depends on what an earlier run found.
+settings.register_profile("airl-wrappers", database=None)
+settings.load_profile("airl-wrappers")
+CACHES = (".pytest_cache/", ".mypy_cache/", ".ruff_cache/", "__pycache__/")
+
+
+def untracked() -> set[str] | None:
+    """Untracked paths of the checkout (folders collapsed), or None outside a git checkout."""
+    try:
+        out = subprocess.run(
+            ["git", "ls-files", "--others", "--directory", "--no-empty-directory"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return {line for line in out.splitlines() if not line.endswith(CACHES)}
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    session.config.stash[UNTRACKED] = untracked()
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    """Fail the run if the tests left new files in the checkout (they belong in tmp_path)."""
+    before, after = session.config.stash.get(UNTRACKED, None), untracked()
+    if before is None or after is None or not (new := sorted(after - before)):
+        return
+    print(f"\ntests wrote into the checkout (use tmp_path): {', '.join(new)}")
+    session.exitstatus = pytest.ExitCode.TESTS_FAILED
+
+
+UNTRACKED = pytest.StashKey[set[str] | None]()
 
 
 def pendulum_controller(obs: np.ndarray) -> np.ndarray:

@@ -17,12 +17,13 @@ from stable_baselines3.common.callbacks import BaseCallback
 import airl_wrappers.data
 import airl_wrappers.envs  # noqa: F401  (registers the maze)
 from airl_wrappers import load_demonstrations
-from airl_wrappers.data import demos_path
+from airl_wrappers.data import demos_path, manifest
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
 from benchmarks import imitation, maze_figure, tables, train_experts, transfer
 from benchmarks.common import Phase, read_curve, train_phase
 from benchmarks.grid import Grid
+from benchmarks.maze_metrics import reward_metrics
 
 SUMMARY_KEYS = {"mean", "std", "normalized", "seeds", "steps"}
 
@@ -139,6 +140,14 @@ def check_outputs(out: Path, name: str, methods: set[str]) -> dict[str, Any]:
     return summary
 
 
+def check_normalised_against(summary: dict[str, Any], low: str, high: str) -> None:
+    """Every row's score is (R − R_low) / (R_high − R_low), from the rows' own means."""
+    span = summary[high]["mean"] - summary[low]["mean"]
+    for row in summary.values():
+        expected = (row["mean"] - summary[low]["mean"]) / span
+        assert row["normalized"] == pytest.approx(expected)
+
+
 def run_twice(main: Any, argv: list[str], tmp_path: Path, capsys: Any) -> tuple[str, str]:
     """Run ``main`` twice into tmp_path; return both outputs (stdout + stderr)."""
     argv = [*argv, "--seeds", "1", "--eval-episodes", "2", "--no-progress"]
@@ -157,9 +166,14 @@ def test_transfer_pointmaze_smoke_and_rerun(tmp_path: Path, capsys: Any) -> None
     first, second = run_twice(transfer.main, argv, tmp_path, capsys)
     methods = set(transfer.METHODS)
     summary = check_outputs(tmp_path / "out", "transfer_pointmaze", methods)
-    assert summary["oracle"]["normalized"] == 1.0 and summary["random"]["normalized"] == 0.0
+    check_normalised_against(summary, "random", "oracle")
     assert summary["airl_state_only"]["steps"] == 4096
-    assert -1 <= summary["airl_state_only"]["true_reward_correlation"][0] <= 1
+    # the reported r is the one computed from the saved reward file, over the same arena
+    reward_file = tmp_path / "work" / "airl_state_only" / "seed0" / "reward.airl"
+    metrics = reward_metrics(reward_file, ["train", "test"])
+    (r,) = summary["airl_state_only"]["true_reward_correlation"]
+    assert r == pytest.approx(metrics["pearson"], abs=1e-4)
+    assert summary["airl_state_only"]["reward_metrics"][0]["epic"] == pytest.approx(metrics["epic"])
     assert "skipping" not in first
     assert all(f"skipping {m}/seed0: finished" in second for m in methods)
     assert (tmp_path / "work" / "airl_state_only" / "seed0" / "reward.airl").is_file()
@@ -174,7 +188,8 @@ def test_imitation_pendulum_smoke_and_rerun(tmp_path: Path, capsys: Any) -> None
     first, second = run_twice(imitation.main, argv, tmp_path, capsys)
     methods = {*imitation.METHODS, "expert", "random"}
     summary = check_outputs(tmp_path / "out", "imitation_Pendulum-v1", methods)
-    assert summary["expert"]["normalized"] == 1.0 and summary["random"]["normalized"] == 0.0
+    check_normalised_against(summary, "random", "expert")
+    assert summary["expert"]["mean"] == pytest.approx(manifest()["Pendulum-v1"]["demo_return_mean"])
     assert summary["gail"]["steps"] == 2000 and summary["gail"]["seeds"] == 1
     assert "skipping" not in first
     assert all(f"skipping {m}/seed0: finished" in second for m in imitation.METHODS)

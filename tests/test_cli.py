@@ -15,13 +15,14 @@ import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pytest
 import torch
 
-from airl_wrappers import Demonstrations, load_reward
+from airl_wrappers import Demonstrations, cli_plot, load_reward
 from airl_wrappers import cli as cli_module
 from airl_wrappers.cli import main
 from airl_wrappers.data import demos_path
@@ -34,6 +35,9 @@ SUBCOMMANDS = ("collect", "train", "transfer", "evaluate", "plot", "inspect")
 TINY = ["--steps", "256", "--algo-kwargs", '{"n_steps": 64, "batch_size": 64}', "--no-progress"]
 # Pendulum's true reward per step lies in [-(π² + 0.1·8² + 0.001·2²), 0], 200 steps an episode.
 TRUE_RETURN_RANGE = (-200 * (math.pi**2 + 6.4 + 0.004), 0.0)
+# What the constant reward file below pays per step: a logged return of 200 × this is the
+# learned one, anything in TRUE_RETURN_RANGE the true one.
+CONSTANT_REWARD = 50.0
 
 
 def script() -> list[str]:
@@ -125,6 +129,32 @@ def test_train_state_action_reward(tmp_path: Path) -> None:
     assert not np.allclose(*[reward(obs[:1], np.array([[a]], np.float32)) for a in (-2, 2)])
 
 
+def constant_reward(path: Path) -> Path:
+    """A Pendulum reward file whose g is CONSTANT_REWARD everywhere."""
+    env = gym.make(ENV)
+    net = RewardNet(RewardNetConfig(3, 1, state_only=True, g_hidden=()))
+    with torch.no_grad():
+        for p in net.parameters():
+            p.zero_()
+        last = net.g_net[-1]
+        assert isinstance(last, torch.nn.Linear)
+        last.bias.fill_(CONSTANT_REWARD)
+    return save_reward_file(path, net, env.observation_space, env.action_space)
+
+
+def test_transfer_logs_and_prints_the_true_return_not_the_learned_one(tmp_path: Path) -> None:
+    # With a reward of +50 a step, a learned return would be +10000; the true one is below 0.
+    reward = constant_reward(tmp_path / "constant.airl")
+    args = ["transfer", str(reward), ENV, *TINY, "--eval-episodes", "2", "--out", str(tmp_path)]
+    line = _run_capturing(args).strip().splitlines()[-1]
+    mean = float(line.rsplit(": ", 1)[1].split(" ± ")[0])
+    (logged_return,) = logged(read_csv(tmp_path / "progress.csv"), "rollout/ep_rew_mean")
+    for value in (mean, logged_return):
+        assert TRUE_RETURN_RANGE[0] <= value < 0, value
+    # and the file does pay +50 a step, so the check above tells the two returns apart
+    assert load_reward(reward)(np.zeros((1, 3), np.float32)) == pytest.approx(CONSTANT_REWARD)
+
+
 def test_transfer_trains_on_the_learned_reward_and_scores_truly(
     transferred: tuple[Path, str],
 ) -> None:
@@ -163,12 +193,41 @@ def test_collect_records_the_models_demonstrations(trained: Path, tmp_path: Path
     demos.validate(gym.make(ENV).observation_space, gym.make(ENV).action_space)
 
 
-def test_plot_learning_curves(trained: Path, transferred: tuple[Path, str], tmp_path: Path) -> None:
+@pytest.fixture
+def figures(monkeypatch: pytest.MonkeyPatch) -> Iterator[list[Any]]:
+    """The figures the plot command saves, kept open so that a test can read what they show."""
+    saved: list[Any] = []
+
+    def keep(fig: Any, out: Path) -> Path:
+        saved.append(fig)
+        fig.savefig(out, dpi=20)
+        return out
+
+    monkeypatch.setattr(cli_plot, "_save", keep)
+    yield saved
+    for fig in saved:
+        cli_plot._pyplot().close(fig)
+
+
+def test_plot_learning_curves(
+    trained: Path, transferred: tuple[Path, str], tmp_path: Path, figures: list[Any]
+) -> None:
     out = tmp_path / "curves.png"
-    assert (
-        main(["plot", str(trained), str(transferred[0] / "progress.csv"), "--out", str(out)]) == 0
+    progress = transferred[0] / "progress.csv"
+    assert main(["plot", str(trained), str(progress), "--out", str(out)]) == 0
+    assert out.stat().st_size > 0
+    (fig,) = figures
+    returns, losses = fig.axes[0], fig.axes[1]  # the second panel: only the AIRL run has a loss
+    for line, source in zip(returns.lines, (trained / "progress.csv", progress), strict=True):
+        rows = [r for r in read_csv(source) if r["rollout/ep_rew_mean"]]
+        expected = [
+            [float(r[k]) for k in ("time/total_timesteps", "rollout/ep_rew_mean")] for r in rows
+        ]
+        np.testing.assert_allclose(line.get_xydata(), expected)
+    curve = losses.lines[0].get_xydata()
+    np.testing.assert_allclose(
+        curve[:, 1], logged(read_csv(trained / "progress.csv"), "airl/disc_loss")
     )
-    assert out.read_bytes().startswith(b"\x89PNG")
 
 
 def _maze_reward(path: Path) -> Path:
@@ -178,13 +237,29 @@ def _maze_reward(path: Path) -> Path:
     return save_reward_file(path, net, env.observation_space, env.action_space)
 
 
-def test_plot_reward_heat_map(tmp_path: Path) -> None:
+def test_plot_reward_heat_map(tmp_path: Path, figures: list[Any]) -> None:
     pytest.importorskip("mujoco")
     reward = _maze_reward(tmp_path / "maze.airl")
     out = tmp_path / "maze.png"
     args = ["plot", "--reward", str(reward), "--env", "airl_wrappers/PointMazeTrain-v0"]
     assert main([*args, "--resolution", "20", "--out", str(out)]) == 0
-    assert out.read_bytes().startswith(b"\x89PNG")
+    assert out.stat().st_size > 0
+    (fig,) = figures
+    g_image = fig.axes[0].images[0]
+    x0, x1, y0, y1 = g_image.get_extent()
+    shown = np.asarray(g_image.get_array())
+    loaded = load_reward(reward)
+    # origin="lower": row 0 is y0, column -1 is x1; each pixel is g at that point
+    corners = np.array([[x0, y0], [x1, y0], [x0, y1]], np.float32)
+    np.testing.assert_allclose(
+        [shown[0, 0], shown[0, -1], shown[-1, 0]], loaded.g(corners), rtol=1e-5
+    )
+    space = gym.make("airl_wrappers/PointMazeTrain-v0").observation_space
+    assert (x0, x1, y0, y1) == pytest.approx(
+        (space.low[0], space.high[0], space.low[1], space.high[1])
+    )
+    h_shown = np.asarray(fig.axes[1].images[0].get_array())  # the second panel: h
+    np.testing.assert_allclose(h_shown[0, 0], loaded.h(corners[:1])[0], rtol=1e-5)
 
 
 def test_inspect_prints_metadata_and_checksum(
@@ -288,7 +363,7 @@ def test_missing_optional_packages_are_named(
 
 
 def test_plot_reward_needs_limits_for_an_unbounded_box(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], figures: list[Any]
 ) -> None:
     box = gym.spaces.Box(-np.inf, np.inf, (2,), np.float32)
     net = RewardNet(RewardNetConfig(2, 1, True, 0.9))
@@ -298,4 +373,5 @@ def test_plot_reward_needs_limits_for_an_unbounded_box(
     assert "pass --xlim" in capsys.readouterr().err and not out.exists()
     limits = ["--xlim", "-1", "1", "--ylim", "0", "2", "--resolution", "10"]
     assert main(["plot", "--reward", str(reward), *limits, "--out", str(out)]) == 0
-    assert out.read_bytes().startswith(b"\x89PNG")
+    (fig,) = figures  # the limits given are the limits drawn
+    assert fig.axes[0].images[0].get_extent() == [-1, 1, 0, 2]

@@ -40,6 +40,7 @@ class Run:
     proc: subprocess.Popen[bytes]
     log: Path
     out: Path
+    cwd: Path
 
     def wait(self, timeout: float = 300) -> str:
         rc = self.proc.wait(timeout=timeout)
@@ -56,7 +57,7 @@ def start(name: str, tmp: Path, cwd: Path, *args: str, seed: int = 0) -> Run:
     env = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
     with open(log, "wb") as handle:
         proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=handle, stderr=subprocess.STDOUT)
-    return Run(proc, log, out)
+    return Run(proc, log, out, cwd)
 
 
 def constant_reward(path: Path) -> Path:
@@ -73,22 +74,35 @@ def constant_reward(path: Path) -> Path:
     return save_reward_file(path, net, env.observation_space, env.action_space)
 
 
+def checkout_like(directory: Path) -> Path:
+    """A working directory where airl_trpo.yml's relative demonstrations path resolves.
+
+    The YAML's paths are relative to where rl-zoo3 runs (the repository root, for a user), and
+    it writes ``runs/zoo/reward.airl`` there: the tests run it here instead, so that they
+    never write into the checkout or read a file an earlier run left behind.
+    """
+    demos = "airl_wrappers/data/demos/Pendulum-v1.npz"
+    (directory / demos).parent.mkdir(parents=True)
+    (directory / demos).symlink_to(ROOT / demos)
+    return directory
+
+
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Run]]:
     tmp = tmp_path_factory.mktemp("zoo")
     # the re-optimise file names runs/quickstart/reward.airl, relative to where it runs
     workdir = tmp / "work"
     constant_reward(workdir / "runs" / "quickstart" / "reward.airl")
+    airl_dir, sweep_dir = checkout_like(tmp / "airl-work"), checkout_like(tmp / "sweep-work")
     started = {
-        # the demonstrations path in airl_trpo.yml is relative to the repository root
-        "airl": start("airl", tmp, ROOT, "-conf", str(CONF / "airl_trpo.yml"), "-n", "4096"),
+        "airl": start("airl", tmp, airl_dir, "-conf", str(CONF / "airl_trpo.yml"), "-n", "4096"),
         "reopt": start(
             "reopt", tmp, workdir, "-conf", str(CONF / "reoptimise_trpo.yml"), "-n", "4096"
         ),
         "sweep": start(
             "sweep",
             tmp,
-            ROOT,
+            sweep_dir,
             *("-conf", str(CONF / "airl_trpo.yml"), "-optimize", "--n-trials", "2"),
             *("--n-timesteps", "2048", "--n-evaluations", "1", "--eval-episodes", "1"),
             *("--sampler", "random", "--pruner", "none", "--no-optim-plots", "--verbose", "2"),
@@ -137,7 +151,7 @@ def test_airl_callback_from_yaml_trains(runs: dict[str, Run]) -> None:
     assert len(logged(text, "disc_loss")) == 2
     assert "airl_wrappers.AIRLCallback" in saved_config(runs["airl"].out)
     # save_reward_path in the YAML: the reward file is written when training ends
-    reward = load_reward(ROOT / "runs" / "zoo" / "reward.airl")
+    reward = load_reward(runs["airl"].cwd / "runs" / "zoo" / "reward.airl")
     assert reward.state_only and reward.metadata["extra"]["rounds"] >= 2
 
 

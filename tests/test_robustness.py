@@ -23,16 +23,22 @@ import torch
 from gymnasium import spaces
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from sb3_contrib import TRPO
+from stable_baselines3.common.env_util import make_vec_env
 
 from airl_wrappers import (
+    AIRLCallback,
     Demonstrations,
     DemonstrationsError,
     Episode,
+    LearnedRewardVecEnvWrapper,
     LearnedRewardWrapper,
+    NonFiniteError,
     RewardFileError,
     SpaceMismatchError,
     load_reward,
 )
+from airl_wrappers.data import demos_path
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
 from airl_wrappers.spaces import action_dim, obs_dim
@@ -435,16 +441,14 @@ def test_episodes_of_different_shapes_are_refused(tmp_path: Path) -> None:
         Demonstrations(episodes).save(tmp_path / "d.npz")
 
 
-def test_a_mix_of_episodes_with_and_without_rewards_is_not_lost(tmp_path: Path) -> None:
+def test_a_mix_of_episodes_with_and_without_rewards_is_refused_by_name() -> None:
+    # Dropping the rewards silently, or keeping some, would both lose data without a word.
     episodes = [
         Episode(np.zeros((2, 2)), np.zeros((1, 1)), np.ones(1)),
         Episode(np.zeros((2, 2)), np.zeros((1, 1))),
     ]
-    try:
-        demos = Demonstrations(episodes)
-    except DemonstrationsError:
-        return
-    assert Demonstrations.load(demos.save(tmp_path / "d.npz")).episodes[0].rewards is not None
+    with pytest.raises(DemonstrationsError, match="some episodes have rewards and some do not"):
+        Demonstrations(episodes)
 
 
 @pytest.mark.parametrize("member", ["rewards.npy", "truncated.npy"])
@@ -460,3 +464,105 @@ def test_a_demonstrations_file_that_lost_a_member_is_refused(tmp_path: Path, mem
     bad.write_bytes(out.getvalue())
     with pytest.raises(DemonstrationsError):
         Demonstrations.load(bad)
+
+
+def test_a_demonstrations_file_with_no_rows_says_it_is_empty(tmp_path: Path) -> None:
+    path = tmp_path / "empty.npz"
+    np.savez(path, obs=np.zeros((0, 3)), acts=np.zeros((0, 1)), lengths=np.zeros(0, np.int64))
+    with pytest.raises(DemonstrationsError, match="is empty.*airl-wrappers collect"):
+        Demonstrations.load(path)
+
+
+def test_box_actions_outside_the_bounds_are_refused(pendulum_demos: Demonstrations) -> None:
+    # Pendulum's ±2 demonstrations on an env rescaled to ±1: the scales do not match.
+    env = gym.wrappers.RescaleAction(gym.make("Pendulum-v1"), -1.0, 1.0)
+    with pytest.raises(
+        DemonstrationsError, match="outside the action space's bounds.*RescaleAction"
+    ):
+        pendulum_demos.validate(env.observation_space, env.action_space)
+    pendulum_demos.validate(*spaces_of("Pendulum-v1"))  # on the env they came from: fine
+    with pytest.raises(DemonstrationsError, match="outside"):
+        AIRLCallback(pendulum_demos).init_callback(
+            TRPO("MlpPolicy", make_vec_env(lambda: env, n_envs=1), n_steps=64, batch_size=64)
+        )
+
+
+def spaces_of(env_id: str) -> tuple[Any, Any]:
+    env = gym.make(env_id)
+    return env.observation_space, env.action_space
+
+
+@pytest.mark.parametrize("alpha", [-1.0, float("nan")])
+def test_a_negative_or_nan_entropy_weight_is_refused(
+    pendulum_demos: Demonstrations, alpha: float
+) -> None:
+    with pytest.raises(ValueError, match="entropy_weight"):
+        AIRLCallback(pendulum_demos, entropy_weight=alpha)
+
+
+def test_missing_shipped_demonstrations_name_the_installed_command() -> None:
+    with pytest.raises(FileNotFoundError, match="airl-wrappers collect EXPERT.zip CartPole-v1"):
+        demos_path("CartPole-v1")
+
+
+# ------------------------------------------------------------------ non-finite numbers
+def nan_reward_net() -> RewardNet:
+    net = RewardNet(RewardNetConfig(3, 1, state_only=True, g_hidden=()))
+    with torch.no_grad():
+        net.g_net[-1].bias.fill_(float("nan"))
+    return net
+
+
+def test_save_reward_refuses_non_finite_weights(tmp_path: Path) -> None:
+    obs, act = spaces_of("Pendulum-v1")
+    with pytest.raises(NonFiniteError, match=r"not writing .*g_net.*earlier snapshot"):
+        save_reward_file(tmp_path / "nan.airl", nan_reward_net(), obs, act)
+    assert not list(tmp_path.iterdir())  # nothing written, not even a temporary file
+
+
+def test_load_reward_refuses_non_finite_weights_even_with_a_valid_checksum(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import airl_wrappers.reward_file as reward_file
+
+    obs, act = spaces_of("Pendulum-v1")
+    # Write the file the way a version without the check would have: checksum and all valid.
+    monkeypatch.setattr(reward_file, "require_finite", lambda *args: None)
+    path = save_reward_file(tmp_path / "nan.airl", nan_reward_net(), obs, act)
+    monkeypatch.undo()
+    with pytest.raises(RewardFileError, match="NaN or infinity.*g_net"):
+        load_reward(path)
+
+
+def test_the_wrappers_raise_when_a_reward_comes_out_non_finite(tmp_path: Path) -> None:
+    box = spaces.Box(-np.inf, np.inf, (1,), np.float32)
+    net = RewardNet(RewardNetConfig(1, 1, state_only=True, g_hidden=()))
+    reward = save_reward_file(tmp_path / "r.airl", net, box, spaces.Box(-1, 1, (1,), np.float32))
+
+    class Inf(gym.Env[np.ndarray, np.ndarray]):
+        observation_space, action_space = box, spaces.Box(-1, 1, (1,), np.float32)
+
+        def reset(self, *, seed: int | None = None, options: Any = None) -> Any:
+            return np.array([np.inf], np.float32), {}
+
+        def step(self, action: Any) -> Any:
+            return np.array([np.inf], np.float32), 0.0, False, False, {}
+
+    with pytest.raises(NonFiniteError, match=r"observation \[inf\]"):
+        env = LearnedRewardWrapper(Inf(), reward)
+        env.reset()
+        env.step(np.zeros(1, np.float32))
+    venv = LearnedRewardVecEnvWrapper(make_vec_env(Inf, n_envs=2), reward)
+    venv.reset()
+    with pytest.raises(NonFiniteError, match="learned reward"):
+        venv.step(np.zeros((2, 1), np.float32))
+
+
+def test_the_callback_stops_at_the_round_whose_reward_is_non_finite(
+    pendulum_demos: Demonstrations,
+) -> None:
+    model = TRPO("MlpPolicy", make_vec_env("Pendulum-v1", n_envs=1), n_steps=64, batch_size=64)
+    airl = AIRLCallback(pendulum_demos, disc_lr=1e30, disc_updates=4, disc_batch_size=32, seed=0)
+    with pytest.raises(NonFiniteError, match=r"round 1 .*after 64 steps.*diverged"):
+        model.learn(128, callback=airl)
+    assert np.isfinite(model.rollout_buffer.advantages).all()  # SB3 never saw the NaN
