@@ -15,6 +15,7 @@ from airl_wrappers.demonstrations import (
 from airl_wrappers.errors import (
     AIRLError,
     DemonstrationsError,
+    NonFiniteError,
     RewardFileError,
     SpaceMismatchError,
     UnsupportedAlgorithmError,
@@ -38,6 +39,7 @@ __all__ = [
     "LearnedReward",
     "LearnedRewardVecEnvWrapper",
     "LearnedRewardWrapper",
+    "NonFiniteError",
     "RewardFileError",
     "RewardNet",
     "RewardNetConfig",

@@ -27,6 +27,7 @@ from airl_wrappers.errors import (
     HORIZON_MESSAGE,
     UnsupportedAlgorithmError,
     VariableHorizonWarning,
+    require_finite,
 )
 from airl_wrappers.formats import load_demonstrations
 from airl_wrappers.metrics import pearson
@@ -36,6 +37,11 @@ from airl_wrappers.recorder import RolloutRecorder
 from airl_wrappers.replay import Rollout, RolloutReplay, rollout_rows
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
 from airl_wrappers.spaces import action_dim, check_supported, obs_dim
+
+DIVERGED = (
+    "The discriminator diverged: lower disc_lr, raise disc_grad_penalty, or check the "
+    "demonstrations and observations for huge values. Training stopped before SB3 saw them."
+)
 
 
 class AIRLCallback(CallbackState, BaseCallback):
@@ -134,6 +140,11 @@ class AIRLCallback(CallbackState, BaseCallback):
         self.demonstrations = demonstrations
         self.state_only = state_only
         self.entropy_weight = float(entropy_weight)
+        if not (np.isfinite(self.entropy_weight) and self.entropy_weight >= 0):
+            raise ValueError(
+                f"entropy_weight (α in f − α·log π) must be a finite number ≥ 0, got "
+                f"{entropy_weight}: a negative α rewards the policy for being certain"
+            )
         if log_pi not in ("clipped", "sampled"):
             raise ValueError(f'log_pi must be "clipped" or "sampled", got {log_pi!r}')
         self.log_pi = log_pi
@@ -289,6 +300,8 @@ class AIRLCallback(CallbackState, BaseCallback):
         if self.obs_moments is not None:
             self._update_scale(rows["obs"])
         metrics = self.train_discriminator()
+        round_ = f"AIRLCallback round {self.n_rounds + 1} (after {self.num_timesteps} steps)"
+        require_finite(list(metrics.values()), f"{round_}: the discriminator's metrics", DIVERGED)
         reward = self.relabel()
         self.n_rounds += 1
         metrics |= self.probe(rows)
@@ -342,6 +355,8 @@ class AIRLCallback(CallbackState, BaseCallback):
         else:  # log π of the sampled action under the current policy, as SB3 stored it
             log_pi = buf.log_probs
         reward = learned_np - self.entropy_weight * log_pi.reshape(buf.rewards.shape)
+        # Never hand SB3 NaN advantages: it would train on them without a word.
+        require_finite(reward, f"round {self.n_rounds + 1}: the relabelled reward", DIVERGED)
         bootstrap = buf.rewards - self.recorder.env_rewards
         buf.rewards[:] = reward + bootstrap
         buf.compute_returns_and_advantage(

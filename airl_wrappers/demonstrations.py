@@ -148,6 +148,8 @@ class Demonstrations:
                     f"episode {i}: actions have shape {ep.acts.shape[1:]}, but the "
                     f"environment's action space is {action_space}"
                 )
+            elif isinstance(action_space, spaces.Box):
+                _check_in_bounds(i, ep.acts, action_space)
 
     def transitions(self) -> Transitions:
         """(s, a, s', terminated) rows; only the last step of a terminated episode ends."""
@@ -222,10 +224,13 @@ class Demonstrations:
         legacy = {k: v for k, v in header.items() if k not in ("format", "version", "arrays")}
         meta = header.get("metadata", legacy)
         lengths = arrays["lengths"].astype(np.int64)
-        if (
-            lengths.size == 0
-            or lengths.min() < 1
-            or (len(arrays["acts"]) != lengths.sum() or len(arrays["obs"]) != (lengths + 1).sum())
+        if lengths.size == 0 or arrays["acts"].size == 0:
+            raise DemonstrationsError(
+                f"{path} is empty: it holds no episodes (no transitions). Record some with "
+                "`airl-wrappers collect` or collect_demonstrations()"
+            )
+        if lengths.min() < 1 or (
+            len(arrays["acts"]) != lengths.sum() or len(arrays["obs"]) != (lengths + 1).sum()
         ):
             raise DemonstrationsError(f"{path}: episode lengths do not match the arrays")
         n = len(lengths)
@@ -312,3 +317,23 @@ def collect_demonstrations(
     return Demonstrations(
         episodes, {"env_id": env_id, "deterministic": deterministic, "seed": seed}
     )
+
+
+def _check_in_bounds(i: int, acts: np.ndarray, space: spaces.Box) -> None:
+    """Box actions must be the executed ones: inside the bounds (up to float rounding)."""
+    low, high = (
+        np.broadcast_to(space.low, acts.shape[1:]),
+        np.broadcast_to(space.high, acts.shape[1:]),
+    )
+    slack = 1e-5 * np.where(np.isfinite(high - low), high - low, 1.0)
+    outside = (acts < low - slack) | (acts > high + slack)
+    if outside.any():
+        step = int(np.argwhere(outside)[0][0])
+        raise DemonstrationsError(
+            f"episode {i}, step {step}: action {acts[step].tolist()} lies outside the action "
+            f"space's bounds [{space.low.min()}, {space.high.max()}] ({int(outside.sum())} "
+            "values in this episode). Demonstrations hold the actions the env executed: were they "
+            "recorded on an env with other bounds (a RescaleAction wrapper, say)? Wrap this env "
+            "the same way, or clip them with np.clip(acts, low, high) if they are unclipped "
+            "samples of a Gaussian policy."
+        )

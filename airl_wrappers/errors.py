@@ -19,6 +19,20 @@ class RewardFileError(AIRLError, ValueError):
     """A reward file is missing, truncated, tampered with or of an unsupported version."""
 
 
+class NonFiniteError(AIRLError, FloatingPointError):
+    """A reward model, its file or a training step produced NaN or infinity."""
+
+
+def require_finite(values: object, what: str, fix: str) -> None:
+    """Raise `NonFiniteError` naming ``what`` if ``values`` hold NaN or infinity."""
+    import numpy as np
+
+    array = np.asarray(values, dtype=np.float64)
+    if not np.all(np.isfinite(array)):
+        bad = int(np.size(array) - np.isfinite(array).sum())
+        raise NonFiniteError(f"{what}: {bad} of {np.size(array)} values are NaN or infinite. {fix}")
+
+
 class UnsupportedAlgorithmError(AIRLError, TypeError):
     """The SB3 algorithm cannot be used with the AIRL callback."""
 

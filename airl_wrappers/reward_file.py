@@ -21,7 +21,7 @@ from safetensors.numpy import load as st_load
 from safetensors.numpy import save as st_save
 
 from airl_wrappers._io import atomic_write_bytes
-from airl_wrappers.errors import RewardFileError
+from airl_wrappers.errors import RewardFileError, require_finite
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
 from airl_wrappers.spaces import (
     encode_actions,
@@ -51,6 +51,12 @@ def save_reward_file(
 ) -> Path:
     """Write ``net`` and its spaces to ``path`` atomically; returns the path."""
     tensors = {k: v.detach().cpu().numpy() for k, v in net.state_dict().items()}
+    for name, tensor in tensors.items():
+        require_finite(
+            tensor,
+            f"not writing {path}: the reward model's {name}",
+            "A diverged discriminator writes such a file; save an earlier snapshot instead.",
+        )
     metadata = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
@@ -135,7 +141,16 @@ def read_reward_file(path: str | os.PathLike[str]) -> tuple[dict[str, Any], dict
             f"({_package_version()}) reads format version {FORMAT_VERSION}",
             "Install the airl-wrappers version that wrote it.",
         )
-    return meta, st_load(blob)
+    tensors = st_load(blob)
+    bad = [name for name, t in tensors.items() if t.dtype.kind == "f" and not np.isfinite(t).all()]
+    if bad:
+        raise _fail(
+            path,
+            f"its weights hold NaN or infinity ({', '.join(sorted(bad))}): the discriminator "
+            "that wrote it had diverged",
+            "Use an earlier snapshot, or retrain with a lower disc_lr.",
+        )
+    return meta, tensors
 
 
 class LearnedReward:

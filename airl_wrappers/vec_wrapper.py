@@ -6,7 +6,12 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
-from airl_wrappers.wrappers import RewardSource, check_reward_fits, resolve_reward
+from airl_wrappers.wrappers import (
+    RewardSource,
+    check_reward_fits,
+    checked_rewards,
+    resolve_reward,
+)
 
 
 class LearnedRewardVecEnvWrapper(VecEnvWrapper):
@@ -45,6 +50,7 @@ class LearnedRewardVecEnvWrapper(VecEnvWrapper):
             raise RuntimeError("call reset() before step()")
         acts = None if self.reward.state_only else self._actions
         rewards = self.reward.g(self._obs, acts).astype(np.float32).reshape(-1)
+        checked_rewards(rewards, self._obs)
         for info, env_reward in zip(infos, env_rewards, strict=True):
             info["env_reward"] = float(env_reward)
         # Auto-reset already replaced finished envs' obs with the next episode's first one.

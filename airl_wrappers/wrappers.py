@@ -8,6 +8,7 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 
+from airl_wrappers.errors import require_finite
 from airl_wrappers.reward_file import LearnedReward, load_reward
 from airl_wrappers.spaces import check_spaces_match
 
@@ -17,6 +18,19 @@ RewardSource = LearnedReward | str | os.PathLike[str]
 def resolve_reward(reward: RewardSource) -> LearnedReward:
     """A loaded reward from a path or a `LearnedReward`."""
     return reward if isinstance(reward, LearnedReward) else load_reward(reward)
+
+
+def checked_rewards(rewards: np.ndarray, obs: np.ndarray) -> np.ndarray:
+    """``rewards``, or `NonFiniteError` naming the observation that gave a NaN or infinite one."""
+    if not np.all(np.isfinite(rewards)):
+        first = int(np.flatnonzero(~np.isfinite(np.asarray(rewards).reshape(-1)))[0])
+        require_finite(
+            rewards,
+            f"the learned reward at observation {np.asarray(obs)[first].tolist()}",
+            "Check the env's observations for NaN or huge values (the reward file itself is "
+            "finite: it was checked when loaded).",
+        )
+    return rewards
 
 
 def check_reward_fits(reward: LearnedReward, observation_space: Any, action_space: Any) -> None:
@@ -63,7 +77,8 @@ class LearnedRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCons
             raise gym.error.ResetNeeded("call reset() before step()")
         obs, env_reward, terminated, truncated, info = self.env.step(action)
         acts = None if self.reward.state_only else np.asarray(action)[None]
-        learned = float(self.reward.g(np.asarray(self._obs)[None], acts)[0])
+        obs_row = np.asarray(self._obs)[None]
+        learned = float(checked_rewards(self.reward.g(obs_row, acts), obs_row)[0])
         self._obs = obs
         info["env_reward"] = env_reward
         return obs, learned, terminated, truncated, info

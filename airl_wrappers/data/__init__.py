@@ -30,6 +30,8 @@ def demos_path(env_id: str) -> Path:
         shipped = sorted(manifest()) or ["none"]
         raise FileNotFoundError(
             f"no shipped demonstrations for {env_id!r}; shipped: {', '.join(shipped)}. "
-            f"Make them with: python -m benchmarks.train_experts --env {env_id}"
+            f"Record your own from a trained SB3 expert: airl-wrappers collect EXPERT.zip "
+            f"{env_id} --algo ALGO --out demos.npz (or airl_wrappers.collect_demonstrations), "
+            "and pass that file instead"
         )
     return path
