@@ -21,7 +21,7 @@ from airl_wrappers.errors import (
     UnsupportedAlgorithmError,
     VariableHorizonWarning,
 )
-from airl_wrappers.formats import load_demonstrations
+from airl_wrappers.formats import load_demonstrations, resolve_time_limits
 from airl_wrappers.metrics import epic_distance, pearson
 from airl_wrappers.reward_file import LearnedReward, load_reward
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
@@ -54,4 +54,5 @@ __all__ = [
     "load_reward",
     "snapshot_path",
     "pearson",
+    "resolve_time_limits",
 ]

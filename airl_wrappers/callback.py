@@ -29,7 +29,7 @@ from airl_wrappers.errors import (
     VariableHorizonWarning,
     require_finite,
 )
-from airl_wrappers.formats import load_demonstrations
+from airl_wrappers.formats import load_demonstrations, resolve_time_limits
 from airl_wrappers.metrics import pearson
 from airl_wrappers.obs_scaling import ObsScaling, RunningMoments, check_obs_scaling, initial_scale
 from airl_wrappers.policy_log_prob import policy_log_prob, uses_clipped_log_pi
@@ -203,6 +203,10 @@ class AIRLCallback(CallbackState, BaseCallback):
         self.demonstrations.validate(self.obs_space, self.act_space)
         env = self.algo.get_env()
         assert env is not None, "the model has no environment"
+        if self.demonstrations.metadata.get("unsure_ends"):  # imitation's terminal=True at a limit
+            spec = env.get_attr("spec", [0])[0]
+            limit = getattr(spec, "max_episode_steps", None)
+            self.demonstrations = resolve_time_limits(self.demonstrations, limit)
         self.vec_normalize: VecNormalize | None = unwrap_vec_normalize(env)
         self.device = self.model.device
         if self.reward_net is None:

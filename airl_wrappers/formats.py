@@ -67,11 +67,51 @@ def _ended(terminal: Any, last_info: Any) -> bool:
     return bool(terminal) and not cut
 
 
+def _says_time_limit(last_info: Any) -> bool:
+    """Whether a last step's info records SB3's TimeLimit.truncated either way."""
+    if isinstance(last_info, str):
+        try:
+            last_info = json.loads(last_info)
+        except ValueError:
+            return False
+    return isinstance(last_info, Mapping) and "TimeLimit.truncated" in last_info
+
+
+def _flags(unsure: list[int]) -> dict[str, Any]:
+    """Metadata naming the episodes whose end flag came from imitation's ``terminal`` alone."""
+    if not unsure:
+        return {"end_flags": "recorded"}
+    return {"end_flags": "terminal only", "unsure_ends": unsure}
+
+
+def resolve_time_limits(demos: Demonstrations, max_episode_steps: int | None) -> Demonstrations:
+    """Episodes whose end flag was a guess and that last ``max_episode_steps``: truncated.
+
+    imitation stores ``terminal=True`` at every episode end, time limits included, and its
+    saved infos are often empty, so its files cannot tell a termination from a truncation.
+    Left alone, AIRL would zero h(s') at every time limit. An episode that reaches the env's
+    step limit was cut by it. Call it yourself to override (``None`` leaves the flags).
+    """
+    unsure = demos.metadata.get("unsure_ends", [])
+    if max_episode_steps is None or not unsure:
+        return demos
+    episodes = list(demos.episodes)
+    cut = [i for i in unsure if len(episodes[i]) == max_episode_steps]
+    for i in cut:
+        ep = episodes[i]
+        episodes[i] = Episode(ep.obs, ep.acts, ep.rewards, False, True)
+    left = [i for i in unsure if i not in cut]
+    meta = dict(demos.metadata) | {"unsure_ends": left}
+    meta["end_flags"] = f"resolved against max_episode_steps={max_episode_steps}"
+    meta["truncated_by_time_limit"] = len(cut)
+    return Demonstrations(episodes, meta)
+
+
 def from_trajectories(
     trajs: Iterable[Any], metadata: Mapping[str, Any] | None = None
 ) -> Demonstrations:
     """Convert imitation ``Trajectory``/``TrajectoryWithRew``-like objects (duck-typed)."""
-    episodes = []
+    episodes, unsure = [], []
     for i, traj in enumerate(trajs):
         if not all(hasattr(traj, name) for name in ("obs", "acts", "terminal")):
             raise DemonstrationsError(
@@ -81,10 +121,13 @@ def from_trajectories(
         if isinstance(traj.obs, Mapping) or type(traj.obs).__name__ == "DictObs":
             raise DemonstrationsError(f"trajectory {i}: {_NO_DICT}")
         rews, infos = getattr(traj, "rews", None), getattr(traj, "infos", None)
-        end = _ended(traj.terminal, infos[-1] if infos is not None and len(infos) else None)
+        last = infos[-1] if infos is not None and len(infos) else None
+        end = _ended(traj.terminal, last)
+        if end and not _says_time_limit(last):
+            unsure.append(i)
         rews = None if rews is None else np.asarray(rews)
         episodes.append(Episode(np.asarray(traj.obs), np.asarray(traj.acts), rews, end, not end))
-    return Demonstrations(episodes, {"source": "imitation", **(metadata or {})})
+    return Demonstrations(episodes, {"source": "imitation", **(metadata or {})} | _flags(unsure))
 
 
 def load_imitation(path: PathLike) -> Demonstrations:
@@ -132,7 +175,8 @@ def load_imitation(path: PathLike) -> Demonstrations:
         strict=True,
     )
     episodes = [Episode(o, a, r, bool(t), not t) for o, a, r, t in parts]
-    return Demonstrations(episodes, {"source": "imitation-npz", "path": str(path)})
+    unsure = [i for i, ep in enumerate(episodes) if ep.terminated]  # infos are not read here
+    return Demonstrations(episodes, {"source": "imitation-npz", "path": str(path)} | _flags(unsure))
 
 
 def _arrow_to_numpy(arr: Any, what: str) -> np.ndarray:
@@ -183,16 +227,19 @@ def _load_imitation_hf(path: Path) -> Demonstrations:
     if missing:
         raise DemonstrationsError(f"{path} lacks columns {sorted(missing)}: not imitation data")
     cols = {k: table[k] for k in ("obs", "acts", "rews", "infos") if k in table.column_names}
-    episodes = []
+    episodes, unsure = [], []
     for i, terminal in enumerate(table["terminal"].to_pylist()):
         row = {k: c[i].values for k, c in cols.items() if c[i].is_valid}
         if "obs" not in row or "acts" not in row:
             raise DemonstrationsError(f"{path}: trajectory {i} has no obs or acts")
         info = row.pop("infos", None)
-        end = _ended(terminal, info[-1].as_py() if info is not None and len(info) else None)
+        last = info[-1].as_py() if info is not None and len(info) else None
+        end = _ended(terminal, last)
+        if end and not _says_time_limit(last):
+            unsure.append(i)
         arrays = {k: _arrow_to_numpy(v, f"{path} trajectory {i} {k}") for k, v in row.items()}
         episodes.append(Episode(arrays["obs"], arrays["acts"], arrays.get("rews"), end, not end))
-    return Demonstrations(episodes, {"source": "imitation-hf", "path": str(path)})
+    return Demonstrations(episodes, {"source": "imitation-hf", "path": str(path)} | _flags(unsure))
 
 
 def _minari_dirs(root: Path) -> tuple[Path, dict[str, Any]] | None:

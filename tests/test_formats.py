@@ -20,6 +20,7 @@ from airl_wrappers.formats import (
     load_demonstrations,
     load_imitation,
     load_minari,
+    resolve_time_limits,
 )
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning:minari.*")  # missing descriptions
@@ -479,3 +480,64 @@ def test_load_demonstrations_dispatch_and_unknown_layouts(tmp_path: Path) -> Non
     (tmp_path / "notes.txt").write_text("hello")
     with pytest.raises(DemonstrationsError, match="not a readable .npz"):
         load_demonstrations(tmp_path / "notes.txt")
+
+
+# ---------------------------------------------------------------- terminal vs time limit
+def pendulum_like(lengths: list[int]) -> list[Episode]:
+    """Episodes as imitation stores them: terminal=True at every end, time limits included."""
+    rng = np.random.default_rng(0)
+    return [
+        Episode(
+            rng.normal(size=(n + 1, 3)).astype(np.float32), rng.uniform(-2, 2, (n, 1)), None, True
+        )
+        for n in lengths
+    ]
+
+
+def test_imitation_terminal_flags_are_marked_unsure_and_resolved_by_the_step_limit(
+    tmp_path: Path,
+) -> None:
+    path = write_imitation_npz(tmp_path / "t.npz", pendulum_like([200, 120, 200]), rews=False)
+    demos = load_demonstrations(path)
+    assert [ep.terminated for ep in demos.episodes] == [True, True, True]
+    assert demos.metadata["end_flags"] == "terminal only"
+    assert demos.metadata["unsure_ends"] == [0, 1, 2]
+    resolved = resolve_time_limits(demos, 200)
+    # the two 200-step episodes reached Pendulum's limit: truncations; the 120-step one ended
+    assert [(ep.terminated, ep.truncated) for ep in resolved.episodes] == [
+        (False, True),
+        (True, False),
+        (False, True),
+    ]
+    assert resolved.metadata["end_flags"] == "resolved against max_episode_steps=200"
+    assert (
+        resolved.metadata["unsure_ends"] == [1]
+        and resolved.metadata["truncated_by_time_limit"] == 2
+    )
+    assert resolve_time_limits(demos, None) is demos  # no limit known: left as they are
+    # an explicit override: another limit
+    assert [ep.truncated for ep in resolve_time_limits(demos, 120).episodes] == [False, True, False]
+
+
+def test_recorded_time_limits_are_not_second_guessed() -> None:
+    class Traj:
+        def __init__(self, n: int, info: dict[str, Any]) -> None:
+            self.obs, self.acts = np.zeros((n + 1, 3)), np.zeros((n, 1))
+            self.terminal, self.infos = True, [{}] * (n - 1) + [info]
+
+    demos = from_trajectories([Traj(200, {"TimeLimit.truncated": False}), Traj(200, {})])
+    assert demos.metadata["unsure_ends"] == [1]  # only the one whose info says nothing
+    resolved = resolve_time_limits(demos, 200)
+    assert [ep.terminated for ep in resolved.episodes] == [True, False]
+
+
+def test_the_callback_resolves_unsure_ends_against_its_env(tmp_path: Path) -> None:
+    from sb3_contrib import TRPO
+
+    from airl_wrappers import AIRLCallback
+
+    path = write_imitation_npz(tmp_path / "t.npz", pendulum_like([200, 200]), rews=False)
+    airl = AIRLCallback(path)
+    airl.init_callback(TRPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=64))
+    assert not any(ep.terminated for ep in airl.demonstrations.episodes)
+    assert airl.expert["terminated"].sum() == 0  # so h(s') is kept at the time limits
