@@ -76,6 +76,7 @@ BASE: dict[str, Any] = {
     "log_pi": "sampled",
 }
 RAW = {"obs_scaling": "none"}
+CHOSEN = RAW | {"disc_grad_penalty": 0.001}  # the setting chosen on these mazes
 # One hypothesis per row of issue 11; the first stage changes one thing against "raw" (the
 # strongest lead), the second combines what won.
 SETTINGS: dict[str, dict[str, Any]] = {
@@ -95,6 +96,11 @@ SETTINGS: dict[str, dict[str, Any]] = {
     | {"disc_grad_penalty": 0.01, "disc_updates": None}
     | {"disc_sample_ratio": 0.5, "disc_batch_size": 64},
     "raw-gp1e-3": RAW | {"disc_grad_penalty": 0.001},
+    # The maze check of the Pendulum defaults search (docs/results.md, "Package defaults on
+    # Pendulum and the maze"): the chosen setting with a Pendulum candidate's changes.
+    "chosen-g": CHOSEN | {"policy_reward": "g"},
+    "chosen-g-clip": CHOSEN | {"policy_reward": "g", "log_pi": "clipped"},
+    "chosen-g-bounds": CHOSEN | {"policy_reward": "g", "obs_scaling": "bounds"},
 }
 
 
