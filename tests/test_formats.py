@@ -229,20 +229,6 @@ def test_imitation_hf_round_trip(tmp_path: Path, discrete: bool) -> None:
     assert_same(load_imitation(no_rews), want, rewards=False)
 
 
-def test_imitation_hf_written_by_datasets(tmp_path: Path) -> None:
-    datasets = pytest.importorskip("datasets")
-    want = make_episodes()
-    data = {
-        "obs": [ep.obs for ep in want],
-        "acts": [ep.acts for ep in want],
-        "infos": [["{}"] * len(ep) for ep in want],
-        "terminal": [ep.terminated for ep in want],
-        "rews": [ep.rewards for ep in want],
-    }
-    datasets.Dataset.from_dict(data).save_to_disk(str(tmp_path / "hf"))
-    assert_same(load_demonstrations(tmp_path / "hf"), want)
-
-
 def write_stream(folder: Path, table: Any) -> Path:
     pa = pytest.importorskip("pyarrow")
     folder.mkdir()
@@ -541,3 +527,32 @@ def test_the_callback_resolves_unsure_ends_against_its_env(tmp_path: Path) -> No
     airl.init_callback(TRPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=64))
     assert not any(ep.terminated for ep in airl.demonstrations.episodes)
     assert airl.expert["terminated"].sum() == 0  # so h(s') is kept at the time limits
+
+
+# ---------------------------------------------------------------- imitation's own files
+FIXTURES = Path(__file__).resolve().parent / "fixtures" / "imitation"
+
+
+@pytest.mark.parametrize(("name", "limit"), [("pendulum", 200), ("cartpole", 500)])
+def test_files_written_by_imitation_itself_read_exactly(name: str, limit: int) -> None:
+    """Made by imitation 1.0.1's rollout.rollout + serialize.save (make_imitation_fixtures.py)."""
+    pytest.importorskip("pyarrow")
+    expected = json.loads((FIXTURES / f"{name}.json").read_text())
+    demos = load_demonstrations(FIXTURES / name)
+    assert demos.metadata["source"] == "imitation-hf"
+    assert len(demos) == len(expected["episodes"])
+    for ep, want in zip(demos.episodes, expected["episodes"], strict=True):
+        assert len(ep) == want["length"] and ep.rewards is not None
+        assert float(ep.rewards.sum()) == pytest.approx(want["return"], rel=1e-6)
+        np.testing.assert_array_equal(ep.obs[0], np.float32(want["first_obs"]))
+        np.testing.assert_array_equal(ep.obs[-1], np.float32(want["last_obs"]))
+    env = gym.make(expected["env_id"])
+    demos.validate(env.observation_space, env.action_space)
+    # imitation says terminal=True for all of them and saved no infos: a guess, marked so ...
+    assert all(w["terminal"] for w in expected["episodes"]) and demos.metadata["unsure_ends"]
+    # ... that the env's step limit settles: Pendulum's 200-step episodes were truncated,
+    # CartPole's short ones really fell.
+    resolved = resolve_time_limits(demos, limit)
+    falls = name == "cartpole"
+    assert [ep.terminated for ep in resolved.episodes] == [falls] * len(demos)
+    assert [ep.truncated for ep in resolved.episodes] == [not falls] * len(demos)
