@@ -57,7 +57,7 @@ ALGOS: dict[str, type[BaseAlgorithm]] = {
     "td3": TD3,
 }
 # AIRLCallback relabels an on-policy rollout buffer; these are the ones the CLI exposes.
-AIRL_ALGOS = ("trpo", "ppo")
+AIRL_ALGOS = ("trpo", "ppo", "a2c")  # the on-policy ones: the callback relabels rollouts
 
 
 class CLIError(Exception):

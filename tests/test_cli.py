@@ -119,6 +119,13 @@ def test_train_writes_reward_policy_and_progress(trained: Path) -> None:
     assert policy.n_steps == 64
 
 
+def test_train_with_a2c(tmp_path: Path) -> None:
+    args = ["train", ENV, str(demos_path(ENV)), "--algo", "a2c", "--steps", "64", "--no-progress"]
+    assert main([*args, "--algo-kwargs", '{"n_steps": 16}', "--out", str(tmp_path)]) == 0
+    assert load_reward(tmp_path / "reward.airl").metadata["extra"]["rounds"] == 4  # 64 / 16
+    assert isinstance(cli_module.ALGOS["a2c"].load(tmp_path / "policy.zip"), cli_module.A2C)
+
+
 def test_train_state_action_reward(tmp_path: Path) -> None:
     args = ["train", ENV, str(demos_path(ENV)), "--state-action", "--entropy-weight", "0.1"]
     args += ["--steps", "64", "--algo-kwargs", '{"n_steps": 64, "batch_size": 64}', "--no-progress"]
