@@ -1,4 +1,5 @@
-"""``airl-wrappers plot``: learning curves from SB3's progress.csv, and reward heat-maps.
+"""``airl-wrappers plot``: learning curves from SB3's progress.csv or Monitor files, and reward
+heat-maps. Scripts can call `plot_curves` and `plot_reward` directly.
 
 matplotlib is imported only here and only when a plot is drawn (the ``plot`` extra).
 """
@@ -47,8 +48,28 @@ def _pyplot() -> Any:
     return plt
 
 
+def read_monitor(paths: list[Path]) -> dict[str, np.ndarray]:
+    """SB3 ``Monitor`` files (one per env) as a progress table: each finished episode's true
+    return against the env steps taken by then (episodes of all envs in wall-clock order)."""
+    rows = []
+    for path in paths:
+        with path.open(newline="") as handle:
+            handle.readline()  # the '#{"t_start": ...}' line Monitor writes first
+            rows += [(float(r["t"]), float(r["l"]), float(r["r"])) for r in csv.DictReader(handle)]
+    if not rows:
+        raise CLIError(f"{paths[0]}: no finished episode was logged yet")
+    t, lengths, returns = np.array(sorted(rows)).T
+    return {STEPS: np.cumsum(lengths), RETURN: returns}
+
+
 def read_progress(path: Path) -> dict[str, np.ndarray]:
-    """Columns of an SB3 ``progress.csv`` as float arrays; blank cells become NaN."""
+    """Columns of an SB3 ``progress.csv`` as float arrays (blank cells become NaN), or the
+    episodes of ``*.monitor.csv`` files (a file, or a folder without progress.csv)."""
+    monitors = sorted(path.glob("*monitor.csv")) if path.is_dir() else [path]
+    if path.name.endswith("monitor.csv") or (
+        path.is_dir() and monitors and not (path / "progress.csv").is_file()
+    ):
+        return read_monitor(monitors)
     if path.is_dir():
         path = path / "progress.csv"
     if not path.is_file():

@@ -244,6 +244,27 @@ def _maze_reward(path: Path) -> Path:
     return save_reward_file(path, net, env.observation_space, env.action_space)
 
 
+def test_plot_learning_curves_from_monitor_files(tmp_path: Path, figures: list[Any]) -> None:
+    # What a plain script leaves with make_vec_env(..., monitor_dir=...): one file per env.
+    from stable_baselines3.common.env_util import make_vec_env
+
+    venv = make_vec_env(ENV, n_envs=2, seed=0, monitor_dir=str(tmp_path / "run"))
+    venv.reset()
+    for _ in range(450):  # two 200-step episodes per env
+        venv.step(np.zeros((2, 1), np.float32))
+    venv.close()
+    out = tmp_path / "curves.png"
+    assert main(["plot", str(tmp_path / "run"), "--out", str(out)]) == 0
+    (fig,) = figures
+    ((steps, returns),) = [line.get_xydata().T for line in fig.axes[0].lines]
+    monitors = [
+        np.loadtxt(f, delimiter=",", skiprows=2, ndmin=2) for f in (tmp_path / "run").glob("*.csv")
+    ]
+    episodes = np.concatenate(monitors)  # r, l, t
+    assert steps.tolist() == [200, 400, 600, 800] and len(fig.axes) == 1  # no loss panel
+    np.testing.assert_allclose(sorted(returns), sorted(episodes[:, 0]))
+
+
 def test_plot_reward_heat_map(tmp_path: Path, figures: list[Any]) -> None:
     pytest.importorskip("mujoco")
     reward = _maze_reward(tmp_path / "maze.airl")
