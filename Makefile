@@ -5,13 +5,21 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 PYTEST_ARGS ?=
 
-.PHONY: install demo test test-slow test-all smoke lint docs dist clean
+.PHONY: install demo test test-slow test-all smoke lint docs dist mutation clean
 
+STAMP_ALL := $(VENV)/.installed-all-stamp
+
+# The lean install: the package, MuJoCo (the maze envs), and what the fast tests need.
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -c constraints.txt -e ".[dev,mujoco,plot,docs]"
+	$(PY) -m pip install -q -c constraints.txt -e ".[dev,mujoco]"
 	touch $(STAMP)
+
+# Everything else the tests can use: Minari (+ jax), pyarrow, rl-zoo3 + Optuna, the docs.
+$(STAMP_ALL): $(STAMP)
+	$(PY) -m pip install -q -c constraints.txt -e ".[all]"
+	touch $(STAMP_ALL)
 
 install: $(STAMP)
 
@@ -23,10 +31,10 @@ test: $(STAMP)
 	$(PY) -m pytest -q -m "not slow" $(PYTEST_ARGS)
 
 # The slow end-to-end tests alone (CI runs them after the fast set).
-test-slow: $(STAMP)
+test-slow: $(STAMP_ALL)
 	$(PY) -m pytest -q -m slow $(PYTEST_ARGS)
 
-test-all: $(STAMP)
+test-all: $(STAMP_ALL)
 	$(PY) -m pytest -q $(PYTEST_ARGS)
 
 # One short end-to-end run: the quickstart pipeline with tiny budgets (it must run through),
@@ -42,12 +50,19 @@ lint: $(STAMP)
 	$(PY) -m mypy
 
 # The docs site, warnings as errors (mkdocs.yml sets strict).
-docs: $(STAMP)
+docs: $(STAMP_ALL)
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir site
 
 dist: $(STAMP)
 	rm -rf dist
 	$(PY) -m build --outdir dist .
 
+# Mutation testing of the core modules ([tool.mutmut] in pyproject.toml lists them); slow,
+# not part of CI. The last score and the surviving mutants: docs/mutation.md.
+mutation: $(STAMP)
+	$(PY) -m pip install -q -c constraints.txt "mutmut==3.10.0"
+	$(VENV)/bin/mutmut run --max-children 2 || true
+	$(VENV)/bin/mutmut results
+
 clean:
-	rm -rf $(VENV) dist build site *.egg-info .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) dist build site mutants *.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -18,14 +18,14 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-import yaml
 
 from airl_wrappers import AIRLCallback, load_reward
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
 
 optuna = pytest.importorskip("optuna")
-pytest.importorskip("rl_zoo3")
+pytest.importorskip("rl_zoo3")  # the heavy extras (make test-all): rl-zoo3 brings PyYAML
+yaml = pytest.importorskip("yaml")
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF = ROOT / "examples" / "rl_zoo3"
