@@ -37,6 +37,7 @@ nav:
   - Reliability:
       - Scale-out and rl-zoo3: scaleout.md
       - Bad inputs and their messages: bad_inputs.md
+      - Mutation testing: mutation.md
   - FAQ: faq.md
 
 plugins:
