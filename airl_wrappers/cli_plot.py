@@ -35,7 +35,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, required=True, help="PNG file to write")
 
 
-def _pyplot() -> Any:
+def pyplot() -> Any:
+    """matplotlib.pyplot on the Agg backend, or a CLIError naming the extra to install."""
     try:
         import matplotlib
     except ImportError:
@@ -94,7 +95,7 @@ def plot_curves(runs: list[Path], out: Path) -> Path:
         if RETURN not in cols or np.isnan(cols[RETURN]).all():
             raise CLIError(f"{run}: no finished episode was logged ({RETURN} is empty)")
     with_loss = [run for run, cols in data.items() if DISC_LOSS in cols]
-    plt = _pyplot()
+    plt = pyplot()
     from matplotlib.ticker import EngFormatter
 
     n_panels = 2 if with_loss else 1
@@ -116,15 +117,15 @@ def plot_curves(runs: list[Path], out: Path) -> Path:
         axes[0, 1].legend()
     for ax in axes.flat:
         ax.xaxis.set_major_formatter(EngFormatter())  # 200 k, not 200000 run into its neighbour
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
-def _save(fig: Any, out: Path) -> Path:
+def save_figure(fig: Any, out: Path) -> Path:
     """Write a finished figure to ``out`` (making its folder) and free it."""
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=120)
-    _pyplot().close(fig)
+    pyplot().close(fig)
     return out
 
 
@@ -172,14 +173,14 @@ def plot_reward(
         "learned reward g(s)": reward.g(grid).reshape(resolution, resolution),
         "shaping potential h(s)": reward.h(grid).reshape(resolution, resolution),
     }
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
     for ax, (title, z) in zip(axes, values.items(), strict=True):
         image = ax.imshow(z, origin="lower", extent=(x0, x1, y0, y1), aspect="auto")
         fig.colorbar(image, ax=ax)
         ax.set(title=title, xlabel="observation[0]", ylabel="observation[1]")
     fig.suptitle(f"{path.name}" + (f" on {env_id}" if env_id else ""))
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def run(args: argparse.Namespace) -> int:

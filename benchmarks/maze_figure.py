@@ -9,7 +9,7 @@ import argparse
 from pathlib import Path
 
 from airl_wrappers import LearnedReward, load_reward
-from airl_wrappers.cli_plot import _pyplot, _save  # the CLI's figure set-up and saving
+from airl_wrappers.cli_plot import pyplot, save_figure  # the CLI's figure set-up and saving
 from airl_wrappers.envs import point_maze as maze
 from airl_wrappers.metrics import pearson
 from benchmarks.maze_metrics import RESOLUTION, arena, true_reward
@@ -43,7 +43,7 @@ def plot_maze_reward(
     reward_path: Path, out: Path, resolution: int = 120, test_variant: str = "test"
 ) -> Path:
     """g over the arena, with the train and the ``test_variant`` barrier, as one PNG at ``out``."""
-    plt = _pyplot()
+    plt = pyplot()
     from matplotlib.patches import Rectangle
 
     reward = _maze_reward(reward_path)
@@ -64,7 +64,7 @@ def plot_maze_reward(
     r = _correlation(reward, CORRELATION_RESOLUTION)
     title = f"learned state-only reward ({reward_path.parent.name}; r = {r:.2f} with the true"
     fig.suptitle(f"{title} reward); o start, * goal")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def main(argv: list[str] | None = None) -> int:

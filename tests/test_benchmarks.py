@@ -16,14 +16,15 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 import airl_wrappers.data
 import airl_wrappers.envs  # noqa: F401  (registers the maze)
-from airl_wrappers import load_demonstrations
+from airl_wrappers import load_demonstrations, load_reward
 from airl_wrappers.data import demos_path, manifest
+from airl_wrappers.envs import point_maze
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
 from benchmarks import imitation, maze_figure, tables, train_experts, transfer
 from benchmarks.common import Phase, read_curve, train_phase
 from benchmarks.grid import Grid
-from benchmarks.maze_metrics import reward_metrics
+from benchmarks.maze_metrics import arena, reward_metrics
 
 SUMMARY_KEYS = {"mean", "std", "normalized", "seeds", "steps"}
 
@@ -238,8 +239,12 @@ def test_grid_shares_pairs_between_processes_and_merges_their_results(
     assert ours.run({"a": methods["a"]}, 3) is not None and ran[-1] == "a/seed2"
 
 
-def test_maze_figure_draws_a_state_only_reward_and_refuses_others(tmp_path: Path) -> None:
+def test_maze_figure_draws_a_state_only_reward_and_refuses_others(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     env = gym.make("airl_wrappers/PointMazeTrain-v0")
+    drawn: list[Any] = []
+    monkeypatch.setattr(maze_figure, "save_figure", lambda fig, out: drawn.append(fig) or out)
     for state_only in (True, False):
         net = RewardNet(RewardNetConfig(2, 2, state_only, 0.99, (8,), (8,)))
         path = save_reward_file(
@@ -248,7 +253,15 @@ def test_maze_figure_draws_a_state_only_reward_and_refuses_others(tmp_path: Path
         out = tmp_path / f"{state_only}.png"
         if state_only:
             assert maze_figure.main([str(path), "--out", str(out)]) == 0
-            assert out.read_bytes().startswith(b"\x89PNG")
+            (fig,) = drawn
+            # each panel shows g over the arena, with its own maze's barrier segments
+            image = fig.axes[0].images[0]
+            g = load_reward(path).g(arena(120)).reshape(120, 120)
+            np.testing.assert_allclose(np.asarray(image.get_array()), g, rtol=1e-5)
+            for ax, variant in zip(fig.axes[:2], ("train", "test"), strict=True):
+                spans = [(p.get_x(), p.get_x() + p.get_width()) for p in ax.patches]
+                want = point_maze.BARRIER_SPANS[variant]
+                np.testing.assert_allclose(spans, want)
         else:
             with pytest.raises(SystemExit, match="state-only"):
                 maze_figure.plot_maze_reward(path, out)

@@ -210,10 +210,10 @@ def figures(monkeypatch: pytest.MonkeyPatch) -> Iterator[list[Any]]:
         fig.savefig(out, dpi=20)
         return out
 
-    monkeypatch.setattr(cli_plot, "_save", keep)
+    monkeypatch.setattr(cli_plot, "save_figure", keep)
     yield saved
     for fig in saved:
-        cli_plot._pyplot().close(fig)
+        cli_plot.pyplot().close(fig)
 
 
 def test_plot_learning_curves(
