@@ -47,9 +47,11 @@ DIVERGED = (
 class AIRLCallback(CallbackState, BaseCallback):
     """Learn an AIRL reward while an SB3 on-policy algorithm (TRPO, PPO, A2C) trains on it.
 
-    The defaults are the settings that transferred on held-out point mazes (docs/results.md,
-    "Choosing the discriminator on validation mazes"): raw observations, a 2×32 g, a gradient
-    penalty of 1e-3, 4 discriminator samples per env step.
+    The defaults were chosen on held-out point mazes and on Pendulum's selection seeds
+    (docs/results.md, "Choosing the discriminator on validation mazes" and "Package defaults
+    on Pendulum and the maze"): a 2×32 g, a gradient penalty of 1e-3 on observations scaled
+    by the space's bounds, 4 discriminator samples per env step, and the policy trained on
+    g − α·log π with α = 1. They favour the reward (the product) over the AIRL policy itself.
 
     Args:
         demonstrations: expert `Demonstrations`, or a path: our ``.npz``, imitation's
@@ -67,6 +69,7 @@ class AIRLCallback(CallbackState, BaseCallback):
             g − α·log π, as the authors' released code does by default: f − g is shaping by the
             potential h with the policy's own γ, so both have the same optimal policy, but with
             "g" the critic need not track h, which the discriminator changes every rollout.
+            Pendulum (SB3's default TRPO, seed 10): re-optimised 0.91 with "g", 0.86 with "f".
         discriminator: ``"airl"``, or ``"gail"`` for the paper's GAIL baseline: an
             unstructured D(s, a) (hidden layers ``g_hidden``, default 2×32) whose policy
             reward is log D − log(1 − D) − α·log π, the same logit form as AIRL's f − log π.
@@ -82,7 +85,10 @@ class AIRLCallback(CallbackState, BaseCallback):
             finite bounds onto [−1, 1]), ``"running"`` (mean and std of every expert and
             policy observation so far) or ``"expert"`` (the expert's mean and std, which
             puts unseen states many σ away; see `airl_wrappers.obs_scaling`). Validation
-            mazes: 0.71 with ``"none"``, 0.40 with ``"expert"``.
+            mazes: 0.71 with ``"none"``, 0.40 with ``"expert"``; with the penalty and "g",
+            ``"bounds"`` kept the mazes' score and gave Pendulum's re-optimised reward 0.95
+            against 0.91 with ``"none"`` (seed 10), the penalty then in the same units on every
+            dimension (Pendulum's θ̇ spans ±8, its cos and sin ±1).
         disc_updates: discriminator gradient steps per rollout; ``None`` derives them from
             ``disc_sample_ratio``, so that rollouts of any size get comparable training.
         disc_sample_ratio: with ``disc_updates=None``, policy samples (and as many expert
@@ -116,12 +122,12 @@ class AIRLCallback(CallbackState, BaseCallback):
         replay_iterations: int = 20,
         entropy_weight: float = 1.0,
         log_pi: Literal["clipped", "sampled"] = "sampled",
-        policy_reward: Literal["f", "g"] = "f",
+        policy_reward: Literal["f", "g"] = "g",
         discriminator: Literal["airl", "gail"] = "airl",
         gamma: float | None = None,
         g_hidden: Sequence[int] = (32, 32),
         h_hidden: Sequence[int] = (32, 32),
-        obs_scaling: ObsScaling = "none",
+        obs_scaling: ObsScaling = "bounds",
         disc_updates: int | None = None,
         disc_sample_ratio: float = 4.0,
         disc_batch_size: int = 256,
