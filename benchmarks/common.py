@@ -128,6 +128,11 @@ def with_n_steps(trpo: dict[str, Any], n_steps: int | None, n_envs: int) -> dict
     }
 
 
+def no_demos_message(err: Exception, env_id: str) -> str:
+    """demos_path's error, plus how this checkout makes the demonstrations it lacks."""
+    return f"{err}; in this checkout: python -m benchmarks.train_experts --env {env_id}"
+
+
 def write_json(path: Path, data: Any) -> Path:
     """Write ``data`` as indented JSON, atomically (a crash never leaves half a file)."""
     return atomic_write_bytes(path, (json.dumps(data, indent=2, default=str) + "\n").encode())

@@ -54,6 +54,7 @@ from benchmarks.common import (
     Phase,
     Record,
     add_common_flags,
+    no_demos_message,
     optional_airl_kwargs,
     positive_int,
     train_phase,
@@ -129,7 +130,8 @@ def main(argv: list[str] | None = None) -> int:
         demos = demos_path(args.env)  # fail before any training, naming the fix
         ref = manifest()[args.env]
     except (FileNotFoundError, KeyError) as err:
-        parser.error(f"{err}" if isinstance(err, FileNotFoundError) else f"{err} not in manifest")
+        missing = isinstance(err, FileNotFoundError)
+        parser.error(no_demos_message(err, args.env) if missing else f"{err} not in manifest")
     settings = asdict(config) | {"env": args.env, "eval_episodes": args.eval_episodes}
     settings |= optional_airl_kwargs(args)
     torch.set_num_threads(args.threads)  # tiny networks: more threads only contend

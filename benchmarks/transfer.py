@@ -58,6 +58,7 @@ from benchmarks.common import (
     RandomPolicy,
     Record,
     add_common_flags,
+    no_demos_message,
     optional_airl_kwargs,
     positive_int,
     train_phase,
@@ -240,7 +241,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             demos_path(task.train_id)  # fail before any training, naming the fix
         except FileNotFoundError as err:
-            parser.error(str(err))
+            parser.error(no_demos_message(err, task.train_id))
     args.methods = list(dict.fromkeys([*args.methods, "oracle", "random"]))  # the scale's ends
     torch.set_num_threads(args.threads)  # tiny networks: more threads only contend
     name = f"transfer_{args.task}"

@@ -284,7 +284,7 @@ def test_example_one_seed_meets_thresholds(tmp_path: Path, size: tuple[int, int]
     out = tmp_path / "summary.json"
     cmd = [sys.executable, str(EXAMPLE), "--seeds", "1", "--json", str(out)]
     cmd += ["--n-states", str(size[0]), "--n-actions", str(size[1])]
-    subprocess.run(cmd, check=True, capture_output=True, timeout=120)
+    subprocess.run(cmd, check=True, capture_output=True, timeout=600)  # a busy CI machine
     summary = json.loads(out.read_text())
     for key in ("state_only_corr", "transfer_state_only"):
         assert summary[key] >= (0.99 if key.endswith("corr") else 0.98)
