@@ -158,7 +158,12 @@ def test_relabelled_reward_at_a_true_termination_drops_h_of_the_next_state(
     env = make_vec_env("CartPole-v1", n_envs=2, seed=3, env_kwargs={"max_episode_steps": 12})
     model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, n_epochs=1, gamma=0.9, seed=0)
     airl = AIRLCallback(
-        cartpole_demos, state_only=True, seed=0, disc_batch_size=16, entropy_weight=0.5
+        cartpole_demos,
+        state_only=True,
+        seed=0,
+        disc_batch_size=16,
+        entropy_weight=0.5,
+        policy_reward="f",  # the policy's reward holds h(s'), which a termination must drop
     )
     with pytest.warns(UserWarning, match="live longer"):
         snap = learn(model, airl).snapshots[0]
