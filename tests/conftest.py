@@ -51,6 +51,25 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
 UNTRACKED = pytest.StashKey[set[str] | None]()
 
 
+def constant_pendulum_reward(path: Path, value: float) -> Path:
+    """A Pendulum reward file whose g is ``value`` everywhere (h is 0)."""
+    import torch
+
+    from airl_wrappers.reward_file import save_reward_file
+    from airl_wrappers.reward_net import RewardNet, RewardNetConfig
+
+    env = gym.make("Pendulum-v1")
+    net = RewardNet(RewardNetConfig(3, 1, state_only=True))
+    with torch.no_grad():
+        for p in net.parameters():
+            p.zero_()
+        last = net.g_net[-1]
+        assert isinstance(last, torch.nn.Linear)
+        last.bias.fill_(value)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return save_reward_file(path, net, env.observation_space, env.action_space)
+
+
 def pendulum_controller(obs: np.ndarray) -> np.ndarray:
     """A crude energy-pumping swing-up: good enough to differ from a random policy."""
     cos, sin, vel = obs

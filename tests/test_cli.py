@@ -28,6 +28,7 @@ from airl_wrappers.cli import main
 from airl_wrappers.data import demos_path
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
+from tests.conftest import constant_pendulum_reward
 
 ENV = "Pendulum-v1"
 SUBCOMMANDS = ("collect", "train", "transfer", "evaluate", "plot", "inspect")
@@ -138,15 +139,7 @@ def test_train_state_action_reward(tmp_path: Path) -> None:
 
 def constant_reward(path: Path) -> Path:
     """A Pendulum reward file whose g is CONSTANT_REWARD everywhere."""
-    env = gym.make(ENV)
-    net = RewardNet(RewardNetConfig(3, 1, state_only=True, g_hidden=()))
-    with torch.no_grad():
-        for p in net.parameters():
-            p.zero_()
-        last = net.g_net[-1]
-        assert isinstance(last, torch.nn.Linear)
-        last.bias.fill_(CONSTANT_REWARD)
-    return save_reward_file(path, net, env.observation_space, env.action_space)
+    return constant_pendulum_reward(path, CONSTANT_REWARD)
 
 
 def test_transfer_logs_and_prints_the_true_return_not_the_learned_one(tmp_path: Path) -> None:

@@ -14,14 +14,11 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 import pytest
-import torch
 
 from airl_wrappers import AIRLCallback, load_reward
-from airl_wrappers.reward_file import save_reward_file
-from airl_wrappers.reward_net import RewardNet, RewardNetConfig
+from tests.conftest import constant_pendulum_reward
 
 optuna = pytest.importorskip("optuna")
 pytest.importorskip("rl_zoo3")  # the heavy extras (make test-all): rl-zoo3 brings PyYAML
@@ -62,16 +59,7 @@ def start(name: str, tmp: Path, cwd: Path, *args: str, seed: int = 0) -> Run:
 
 def constant_reward(path: Path) -> Path:
     """A Pendulum reward file whose g is CONSTANT_REWARD everywhere."""
-    env = gym.make("Pendulum-v1")
-    net = RewardNet(RewardNetConfig(3, 1, state_only=True))
-    with torch.no_grad():
-        for p in net.parameters():
-            p.zero_()
-        last = net.g_net[-1]
-        assert isinstance(last, torch.nn.Linear)
-        last.bias.fill_(CONSTANT_REWARD)
-    path.parent.mkdir(parents=True)
-    return save_reward_file(path, net, env.observation_space, env.action_space)
+    return constant_pendulum_reward(path, CONSTANT_REWARD)
 
 
 def checkout_like(directory: Path) -> Path:
