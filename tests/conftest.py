@@ -17,7 +17,18 @@ ROOT = Path(__file__).resolve().parents[1]
 # outcome depends on what an earlier run found.
 settings.register_profile("airl-wrappers", database=None)
 settings.load_profile("airl-wrappers")
-CACHES = (".pytest_cache/", ".mypy_cache/", ".ruff_cache/", "__pycache__/")
+# Paths that tools write into the working directory on their own: Hypothesis keeps its
+# constants cache in .hypothesis/ even without a database, and MuJoCo logs a deprecation in
+# Gymnasium's own half_cheetah.xml to MUJOCO_LOG.TXT. Both are gitignored; a fresh clone has
+# neither, so they must not count as files a test wrote.
+CACHES = (
+    ".pytest_cache/",
+    ".mypy_cache/",
+    ".ruff_cache/",
+    "__pycache__/",
+    ".hypothesis/",
+    "MUJOCO_LOG.TXT",
+)
 
 
 def untracked() -> set[str] | None:
