@@ -34,7 +34,7 @@ from airl_wrappers.metrics import pearson
 from airl_wrappers.obs_scaling import ObsScaling, RunningMoments, check_obs_scaling, initial_scale
 from airl_wrappers.policy_log_prob import policy_log_prob, uses_clipped_log_pi
 from airl_wrappers.recorder import RolloutRecorder
-from airl_wrappers.replay import Rollout, RolloutReplay, rollout_rows
+from airl_wrappers.replay import Rollout, RolloutReplay, draw, rollout_rows, with_absorbing_rows
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
 from airl_wrappers.spaces import action_dim, check_supported, obs_dim
 
@@ -106,6 +106,21 @@ class AIRLCallback(CallbackState, BaseCallback):
             scored 0.71, and 1e-2 (a smooth ramp that misses the goal) 0.42.
         replay_current_share: share of each discriminator batch drawn from the newest
             rollout (the rest uniform over the replay); ``None`` samples all uniformly.
+        absorbing: absorbing states (Kostrikov et al., 2019) for episodes that truly
+            terminate: each termination leads, in expert and policy data alike, to an absorbing
+            state with a learned reward r_abs of its own, and the relabelled return of a
+            terminating step bootstraps through it (+ γ·r_abs / (1 − γ)). The reward file
+            keeps r_abs, and `LearnedRewardWrapper` adds the same term at a termination.
+            Without it, the learned reward's offset decides whether ending early pays. It
+            changes nothing where no episode terminates (time limits are not terminations).
+        absorbing_weight: how much of the data a termination's absorbing state is.
+            ``"episode"``: one row per terminated episode (Kostrikov et al.). ``"horizon"``:
+            an episode that ends after t steps is padded with absorbing steps up to the time
+            limit T (the env's ``max_episode_steps``, else 1/(1 − γ)), so its absorbing row
+            weighs T − t, the share of a fixed-horizon episode it would fill. CartPole (PPO,
+            selection seed 10): re-optimised 1.00 with "horizon", 0.19 with "episode", whose
+            rarely drawn absorbing row kept r_abs near 0, above many states the policy lived
+            in, so a fresh learner found ending early worth it.
         seed: seeds the reward model's initialisation and minibatch sampling.
         save_reward_path: where to write the reward file when training ends (handy where no
             code runs after ``learn``, e.g. rl-zoo3's ``callback:`` entries).
@@ -135,6 +150,8 @@ class AIRLCallback(CallbackState, BaseCallback):
         disc_weight_decay: float = 0.0,
         disc_grad_penalty: float = 1e-3,
         replay_current_share: float | None = None,
+        absorbing: bool = True,
+        absorbing_weight: Literal["episode", "horizon"] = "horizon",
         seed: int | None = None,
         save_reward_path: str | os.PathLike[str] | None = None,
         save_reward_every: int | None = None,
@@ -173,6 +190,12 @@ class AIRLCallback(CallbackState, BaseCallback):
         if replay_current_share is not None and not 0.0 <= replay_current_share <= 1.0:
             raise ValueError(f"replay_current_share must be in [0, 1], got {replay_current_share}")
         self.replay_current_share = replay_current_share
+        self.absorbing = bool(absorbing)
+        if absorbing_weight not in ("episode", "horizon"):
+            raise ValueError(
+                f'absorbing_weight must be "episode" or "horizon", got {absorbing_weight!r}'
+            )
+        self.absorbing_weight = absorbing_weight
         self.seed = seed
         self.save_reward_path = save_reward_path
         if save_reward_every is not None and (save_reward_every < 1 or save_reward_path is None):
@@ -209,10 +232,10 @@ class AIRLCallback(CallbackState, BaseCallback):
         self.demonstrations.validate(self.obs_space, self.act_space)
         env = self.algo.get_env()
         assert env is not None, "the model has no environment"
+        spec = env.get_attr("spec", [0])[0]
+        self.time_limit: int | None = getattr(spec, "max_episode_steps", None)
         if self.demonstrations.metadata.get("unsure_ends"):  # imitation's terminal=True at a limit
-            spec = env.get_attr("spec", [0])[0]
-            limit = getattr(spec, "max_episode_steps", None)
-            self.demonstrations = resolve_time_limits(self.demonstrations, limit)
+            self.demonstrations = resolve_time_limits(self.demonstrations, self.time_limit)
         self.vec_normalize: VecNormalize | None = unwrap_vec_normalize(env)
         self.device = self.model.device
         if self.reward_net is None:
@@ -231,16 +254,41 @@ class AIRLCallback(CallbackState, BaseCallback):
         self.expert: Rollout = rollout_rows(
             self.act_space, expert.obs, expert.next_obs, expert.terminated, expert.acts, expert.acts
         )
-        if expert.terminated.any():
+        if self.uses_absorbing:
+            ended = [len(ep) for ep in self.demonstrations.episodes if ep.terminated]
+            self.expert = with_absorbing_rows(self.expert, self._absorbing_weights(ended))
+        elif expert.terminated.any():
             self._warn_horizon()
         self._allocate()
 
+    def _absorbing_weights(self, lengths: Sequence[int]) -> np.ndarray | None:
+        """Per terminated episode of these lengths, the weight of its absorbing row."""
+        if self.absorbing_weight == "episode":
+            return None
+        assert self.reward_net is not None
+        gamma = self.reward_net.config.gamma
+        horizon = self.time_limit or round(1.0 / (1.0 - gamma))
+        return np.maximum(horizon - np.asarray(lengths, np.float32), 1.0)
+
+    @property
+    def uses_absorbing(self) -> bool:
+        """Whether the reward model has an absorbing state (a resumed run keeps its own)."""
+        return self.reward_net is not None and self.reward_net.config.absorbing
+
     def _new_config(self) -> RewardNetConfig:
         gamma = float(self.algo.gamma if self.gamma is None else self.gamma)
+        if self.absorbing and not gamma < 1.0:
+            raise ValueError(
+                f"absorbing states need a discount below 1, and gamma is {gamma}: pass "
+                "AIRLCallback(gamma=0.99), or absorbing=False for an env that never terminates"
+            )
         dims = obs_dim(self.obs_space), action_dim(self.act_space)
         if self.discriminator == "gail":
-            return RewardNetConfig(*dims, False, gamma, self.g_hidden or (32, 32), (), "gail")
-        return RewardNetConfig(*dims, self.state_only, gamma, self.g_hidden, self.h_hidden)
+            hidden = self.g_hidden or (32, 32)
+            return RewardNetConfig(*dims, False, gamma, hidden, (), "gail", self.absorbing)
+        return RewardNetConfig(
+            *dims, self.state_only, gamma, self.g_hidden, self.h_hidden, absorbing=self.absorbing
+        )
 
     def _build(self, config: RewardNetConfig) -> None:
         assert isinstance(self.obs_space, spaces.Box)
@@ -285,7 +333,7 @@ class AIRLCallback(CallbackState, BaseCallback):
         self.recorder.start(self.algo._last_obs)
 
     def _on_step(self) -> bool:
-        if self.recorder.step(self.locals):
+        if self.recorder.step(self.locals) and not self.uses_absorbing:
             self._warn_horizon()
         return True
 
@@ -306,19 +354,27 @@ class AIRLCallback(CallbackState, BaseCallback):
         rows = rollout_rows(
             self.act_space, rec.obs, rec.next_obs, rec.terminated, rec.acts, buf.actions
         )
-        self.replay.add(rows)
+        if self.uses_absorbing:
+            weights = self._absorbing_weights(rec.terminated_lengths)
+            self.replay.add(with_absorbing_rows(rows, weights))
+        else:
+            self.replay.add(rows)
         if self.obs_moments is not None:
             self._update_scale(rows["obs"])
         metrics = self.train_discriminator()
         round_ = f"AIRLCallback round {self.n_rounds + 1} (after {self.num_timesteps} steps)"
         require_finite(list(metrics.values()), f"{round_}: the discriminator's metrics", DIVERGED)
-        reward = self.relabel()
+        reward = self.relabel(rows)
         self.n_rounds += 1
         metrics |= self.probe(rows)
         for key, value in metrics.items():
             self.logger.record(f"airl/{key}", value)
         self.logger.record("airl/reward_mean", float(reward.mean()))
         self.logger.record("airl/replay_size", len(self.replay))
+        if self.uses_absorbing:
+            assert self.reward_net is not None and self.reward_net.absorbing_logit is not None
+            r_abs = float(self.reward_net.absorbing_logit.detach())
+            self.logger.record("airl/absorbing_reward", r_abs)
         if self.save_reward_every and self.n_rounds % self.save_reward_every == 0:
             assert self.save_reward_path is not None
             self.save_reward(snapshot_path(self.save_reward_path, self.n_rounds))
@@ -344,13 +400,14 @@ class AIRLCallback(CallbackState, BaseCallback):
             out["g_env_reward_corr"] = pearson(g, env_reward)
         return out
 
-    def relabel(self) -> np.ndarray:
-        """Replace the buffer's rewards by f − α·log π (or g − α·log π), keep SB3's bootstrap,
-        and recompute returns and advantages."""
+    def relabel(self, rows: Rollout) -> np.ndarray:
+        """Replace the buffer's rewards by f − α·log π (or g − α·log π), plus the absorbing
+        state's γ·r_abs / (1 − γ) at true terminations, keep SB3's bootstrap at truncations,
+        and recompute returns and advantages. ``rows``: the buffer's rollout, in its order."""
         assert self.reward_net is not None
         buf = self.algo.rollout_buffer
         obs, acts, next_obs, terminated = self._tensors(
-            self.replay.rollouts[-1], ("obs", "g_acts", "next_obs", "terminated")
+            rows, ("obs", "g_acts", "next_obs", "terminated")
         )
         with torch.no_grad():
             if isinstance(self.reward_net, GAILNet):
@@ -359,11 +416,12 @@ class AIRLCallback(CallbackState, BaseCallback):
                 learned = self.reward_net.f(obs, acts, next_obs, terminated)
             else:
                 learned = self.reward_net.g(obs, acts)
+            tail = self.reward_net.absorbing_value().to(self.device)
+            learned = learned + terminated.to(learned.dtype) * tail
         learned_np = learned.cpu().numpy().reshape(buf.rewards.shape)
-        if self._clipped_log_pi():
-            log_pi = self._log_pi(self.replay.rollouts[-1]).cpu().numpy()
-        else:  # log π of the sampled action under the current policy, as SB3 stored it
-            log_pi = buf.log_probs
+        # log π of the sampled action under the current policy, as SB3 stored it, by default
+        clipped = self._clipped_log_pi()
+        log_pi = self._log_pi(rows).cpu().numpy() if clipped else buf.log_probs
         reward = learned_np - self.entropy_weight * log_pi.reshape(buf.rewards.shape)
         # Never hand SB3 NaN advantages: it would train on them without a word.
         require_finite(reward, f"round {self.n_rounds + 1}: the relabelled reward", DIVERGED)
@@ -395,10 +453,10 @@ class AIRLCallback(CallbackState, BaseCallback):
         return max(1, round(self.disc_sample_ratio * rollout / self.disc_batch_size))
 
     def _batch(self, rows: Rollout) -> Batch:
-        obs, acts, next_obs, terminated = self._tensors(
-            rows, ("obs", "g_acts", "next_obs", "terminated")
+        obs, acts, next_obs, terminated, absorbing = self._tensors(
+            rows, ("obs", "g_acts", "next_obs", "terminated", "absorbing")
         )
-        return Batch(obs, acts, next_obs, terminated, self._log_pi(rows))
+        return Batch(obs, acts, next_obs, terminated, self._log_pi(rows), absorbing)
 
     def train_discriminator(self) -> dict[str, float]:
         """``disc_updates`` steps on expert vs replayed policy samples; mean metrics.
@@ -408,8 +466,8 @@ class AIRLCallback(CallbackState, BaseCallback):
         """
         assert self.trainer is not None
         n, size = self.n_disc_updates(), self.disc_batch_size
-        idx = torch.randint(len(self.expert["obs"]), (n * size,), generator=self.generator)
-        expert = self._batch({k: v[idx.numpy()] for k, v in self.expert.items()})
+        idx = draw(len(self.expert["obs"]), n * size, self.generator, self.expert["weight"])
+        expert = self._batch({k: v[idx] for k, v in self.expert.items()})
         policy = self._batch(
             self.replay.sample(n * size, self.generator, self.replay_current_share)
         )

@@ -15,19 +15,24 @@ from airl_wrappers.reward_net import GAILNet, RewardNet
 
 @dataclass
 class Batch:
-    """Transitions as tensors; ``acts`` is what g sees, ``log_pi`` the current log π(a|s)."""
+    """Transitions as tensors; ``acts`` is what g sees, ``log_pi`` the current log π(a|s).
+
+    Rows flagged ``absorbing`` (1.0) stand for the absorbing state after a termination: their
+    logit is the network's ``absorbing_logit``, whatever their other columns hold.
+    """
 
     obs: torch.Tensor
     acts: torch.Tensor
     next_obs: torch.Tensor
     terminated: torch.Tensor
     log_pi: torch.Tensor
+    absorbing: torch.Tensor
 
     def rows(self, index: slice) -> Batch:
         return Batch(*(t[index] for t in self._fields()))
 
     def _fields(self) -> tuple[torch.Tensor, ...]:
-        return (self.obs, self.acts, self.next_obs, self.terminated, self.log_pi)
+        return (self.obs, self.acts, self.next_obs, self.terminated, self.log_pi, self.absorbing)
 
     @staticmethod
     def cat(first: Batch, second: Batch) -> Batch:
@@ -52,7 +57,9 @@ def interpolate(expert: Batch, policy: Batch, generator: torch.Generator | None)
     """Rows on the segments between paired expert and policy rows, at uniform random points.
 
     The termination flag of the nearer end is kept (it is not a continuous input); log π is
-    not an input of the networks, so it is carried along unchanged.
+    not an input of the networks, so it is carried along unchanged. A segment with an
+    absorbing end is flagged absorbing: the absorbing state has no position to interpolate,
+    so its row adds a zero gradient (such rows are one per episode, a small dilution).
     """
     n = len(expert.obs)
     eps = torch.rand(n, 1, generator=generator).to(expert.obs.device)
@@ -67,6 +74,7 @@ def interpolate(expert: Batch, policy: Batch, generator: torch.Generator | None)
         mix(expert.next_obs, policy.next_obs),
         nearer,
         policy.log_pi,
+        torch.maximum(expert.absorbing, policy.absorbing),
     )
 
 
@@ -101,7 +109,9 @@ class DiscriminatorTrainer:
         obs, acts, next_obs = (
             t.detach().requires_grad_(True) for t in (batch.obs, batch.acts, batch.next_obs)
         )
-        logits = self.logits(Batch(obs, acts, next_obs, batch.terminated, batch.log_pi))
+        logits = self.logits(
+            Batch(obs, acts, next_obs, batch.terminated, batch.log_pi, batch.absorbing)
+        )
         inputs = [obs, acts, next_obs]
         grads = torch.autograd.grad(
             logits[rows].sum(), inputs, create_graph=True, allow_unused=True
@@ -114,10 +124,15 @@ class DiscriminatorTrainer:
         return self.logits_and_gradient_norm2(batch)[1]
 
     def logits(self, batch: Batch) -> torch.Tensor:
-        if isinstance(self.reward_net, GAILNet):
-            return self.reward_net.logits(batch.obs, batch.acts)
-        f = self.reward_net.f(batch.obs, batch.acts, batch.next_obs, batch.terminated)
-        return airl_logits(f, batch.log_pi)
+        """log D − log(1 − D) per row: f − log π (AIRL) or d(s, a) (GAIL); the absorbing
+        state's own logit in absorbing rows."""
+        net = self.reward_net
+        if isinstance(net, GAILNet):
+            logits = net.logits(batch.obs, batch.acts)
+        else:
+            f = net.f(batch.obs, batch.acts, batch.next_obs, batch.terminated)
+            logits = airl_logits(f, batch.log_pi)
+        return net.absorbing_rows(logits, batch.absorbing)
 
     def step(self, expert: Batch, policy: Batch) -> dict[str, float]:
         """One gradient step; returns the loss and each class's accuracy before the step."""

@@ -44,5 +44,6 @@ class VariableHorizonWarning(UserWarning):
 HORIZON_MESSAGE = (
     "episodes end by true termination, so their lengths vary: the learned reward's constant "
     "offset then means 'live longer' (if positive) or 'die sooner' (if negative), which the "
-    "discriminator does not control. Prefer fixed-horizon environments (no early termination)."
+    "discriminator does not control. Keep AIRLCallback's absorbing=True (the default), which "
+    "learns what ending is worth, or use a fixed-horizon environment (no early termination)."
 )

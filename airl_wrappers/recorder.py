@@ -31,6 +31,10 @@ class RolloutRecorder:
         self.terminated = np.zeros((n_steps, n_envs), np.float32)
         self.acts = np.zeros((n_steps, n_envs, *act_shape), np.float32)
         self.env_rewards = np.zeros((n_steps, n_envs), np.float32)
+        # Steps of each env's current episode, across rollouts, and at each termination the
+        # length of the episode it ended (for absorbing states' weights).
+        self.episode_steps = np.zeros(n_envs, np.int64)
+        self.terminated_lengths: list[int] = []
         self.t = 0
         self._current = np.zeros((n_envs, obs_dim), np.float32)
 
@@ -42,6 +46,7 @@ class RolloutRecorder:
     def start(self, last_obs: Any) -> None:
         """Begin a rollout from the algorithm's ``_last_obs``."""
         self.t = 0
+        self.terminated_lengths = []
         raw = last_obs if self.vec_normalize is None else self.vec_normalize.get_original_obs()
         if not isinstance(raw, np.ndarray):
             raise TypeError("AIRLCallback does not support dict observations")
@@ -58,10 +63,13 @@ class RolloutRecorder:
         self.obs[t] = self._current
         self.next_obs[t] = new_obs
         self.terminated[t] = 0.0
+        self.episode_steps += 1
         for i in np.flatnonzero(dones):
             self.next_obs[t, i] = self.original(infos[i]["terminal_observation"][None])[0]
             if not infos[i].get("TimeLimit.truncated", False):
                 self.terminated[t, i] = 1.0
+                self.terminated_lengths.append(int(self.episode_steps[i]))
+            self.episode_steps[i] = 0
         self.acts[t] = locals_["clipped_actions"]
         self.env_rewards[t] = locals_["rewards"]
         self._current = new_obs

@@ -34,7 +34,36 @@ def rollout_rows(
         "terminated": np.array(terminated).reshape(n),
         "g_acts": encode_actions(act_space, np.asarray(executed).reshape(n, -1)),
         "pi_acts": np.array(sampled, dtype=np.float32).reshape(n, -1),
+        "absorbing": np.zeros(n, np.float32),
+        "weight": np.ones(n, np.float32),
     }
+
+
+def with_absorbing_rows(rows: Rollout, weights: np.ndarray | None = None) -> Rollout:
+    """``rows`` and, after them, one absorbing-state row per true termination among them.
+
+    As in Kostrikov et al. (2019), each episode that terminates visits the absorbing state in
+    the data, for expert and policy alike, so the discriminator learns whether ending there
+    is expert-like. ``weights`` (one per termination, in row order; default 1) say how many
+    absorbing steps each row stands for: rows are drawn in proportion to their weight. The
+    absorbing rows' other columns are zeros (unused).
+    """
+    n = int(np.count_nonzero(rows["terminated"]))
+    if n == 0:
+        return rows
+    extra = {k: np.zeros((n, *v.shape[1:]), v.dtype) for k, v in rows.items()}
+    extra["absorbing"][:] = 1.0
+    extra["weight"][:] = 1.0 if weights is None else weights
+    return {k: np.concatenate([v, extra[k]]) for k, v in rows.items()}
+
+
+def draw(n_rows: int, n: int, generator: torch.Generator, weights: np.ndarray | None) -> np.ndarray:
+    """``n`` row indices with replacement: uniform, or in proportion to ``weights`` where
+    they are not all 1 (the uniform draw is kept then, so unweighted runs do not change)."""
+    if weights is None or np.all(weights == 1.0):
+        return torch.randint(n_rows, (n,), generator=generator).numpy()
+    p = torch.as_tensor(weights, dtype=torch.float64)
+    return torch.multinomial(p, n, replacement=True, generator=generator).numpy()
 
 
 class RolloutReplay:
@@ -71,11 +100,12 @@ class RolloutReplay:
         from the newest rollout and the rest uniform over all (the authors' replay gives
         each fit about half current samples)."""
         rows = self.joined()
-        idx = torch.randint(len(self), (n,), generator=generator).numpy()
+        idx = draw(len(self), n, generator, rows.get("weight"))
         if current_share is not None:
             newest = len(next(iter(self.rollouts[-1].values())))
             n_current = int(round(current_share * n))
-            current = torch.randint(newest, (n_current,), generator=generator).numpy()
+            weights = self.rollouts[-1].get("weight")
+            current = draw(newest, n_current, generator, weights)
             idx[:n_current] = len(self) - newest + current  # the newest is joined last
             # Shuffled, so that every minibatch cut from these rows holds the same share.
             idx = idx[torch.randperm(n, generator=generator).numpy()]
@@ -94,7 +124,13 @@ class RolloutReplay:
         rollouts = state["rollouts"]
         assert isinstance(capacity, int) and isinstance(rollouts, list)
         self.capacity = capacity
-        self.rollouts = deque(
-            ({k: v.numpy() for k, v in r.items()} for r in rollouts), maxlen=capacity
-        )
+        self.rollouts = deque((_with_flags(r) for r in rollouts), maxlen=capacity)
         self._joined = None
+
+
+def _with_flags(stored: dict[str, torch.Tensor]) -> Rollout:
+    """A stored rollout as arrays; checkpoints from before absorbing states lack the flag."""
+    rows = {k: v.numpy() for k, v in stored.items()}
+    rows.setdefault("absorbing", np.zeros(len(rows["terminated"]), np.float32))
+    rows.setdefault("weight", np.ones(len(rows["terminated"]), np.float32))
+    return rows

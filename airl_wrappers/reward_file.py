@@ -204,6 +204,14 @@ class LearnedReward:
             raise ValueError(f"{len(enc)} actions for {n} observations")
         return torch.from_numpy(enc)
 
+    @property
+    def absorbing_value(self) -> float:
+        """γ·r_abs / (1 − γ): the learned reward of the absorbing state, summed over its
+        discounted infinite tail, which a true termination earns (0 without absorbing states).
+        The wrappers add it to the reward of a terminating step."""
+        with torch.no_grad():
+            return float(self.net.absorbing_value())
+
     def g(self, obs: np.ndarray, acts: np.ndarray | None = None) -> np.ndarray:
         """g(s) or g(s, a) of Eq. (4): the learned, disentangled reward."""
         o, single = self._obs(obs)

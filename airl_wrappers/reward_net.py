@@ -22,6 +22,7 @@ class RewardNetConfig:
     g_hidden: tuple[int, ...] = ()
     h_hidden: tuple[int, ...] = (32, 32)
     kind: str = "airl"  # "gail": an unstructured D(s, a) with g_hidden as its hidden layers
+    absorbing: bool = False  # a learned reward of the absorbing state after a termination
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -36,6 +37,7 @@ class RewardNetConfig:
             g_hidden=tuple(int(x) for x in data["g_hidden"]),
             h_hidden=tuple(int(x) for x in data["h_hidden"]),
             kind=str(data.get("kind", "airl")),
+            absorbing=bool(data.get("absorbing", False)),
         )
 
 
@@ -50,10 +52,12 @@ def mlp(in_dim: int, hidden: Sequence[int], out_dim: int = 1) -> nn.Sequential:
 
 
 class _Normalized(nn.Module):
-    """A network built from a config, with observation standardisation saved inside it."""
+    """A network built from a config, with observation standardisation saved inside it, and,
+    with ``config.absorbing``, the learned logit of the absorbing state."""
 
     obs_mean: torch.Tensor
     obs_std: torch.Tensor
+    absorbing_logit: torch.Tensor | None
 
     def __init__(
         self,
@@ -67,6 +71,30 @@ class _Normalized(nn.Module):
         std = np.ones(config.obs_dim) if obs_std is None else obs_std
         self.register_buffer("obs_mean", torch.as_tensor(mean, dtype=torch.float32).reshape(-1))
         self.register_buffer("obs_std", torch.as_tensor(std, dtype=torch.float32).reshape(-1))
+        if config.absorbing and not 0.0 <= config.gamma < 1.0:
+            raise ValueError(
+                f"absorbing states need a discount gamma < 1 (got {config.gamma}): the absorbing "
+                "state's reward repeats forever, and its sum is finite only when discounted"
+            )
+        # Zero at first: an env that never terminates never trains it, and it never acts there.
+        self.absorbing_logit = nn.Parameter(torch.zeros(())) if config.absorbing else None
+
+    def absorbing_rows(self, logits: torch.Tensor, absorbing: torch.Tensor) -> torch.Tensor:
+        """``logits``, with the absorbing state's own logit in the rows flagged ``absorbing``."""
+        if self.absorbing_logit is None:
+            return logits
+        return torch.where(absorbing.bool(), self.absorbing_logit, logits)
+
+    def absorbing_value(self) -> torch.Tensor:
+        """Σ_{k≥1} γᵏ·r_abs = γ·r_abs / (1 − γ): what the absorbing state's reward r_abs adds
+        to the return of a step that truly terminates (Kostrikov et al., 2019); 0 without one.
+
+        r_abs is the absorbing state's logit, f − log π with h = 0 there (as a termination
+        zeroes h(s') in Eq. 4) and a single action (log π = 0).
+        """
+        if self.absorbing_logit is None:
+            return torch.zeros(())
+        return self.config.gamma / (1.0 - self.config.gamma) * self.absorbing_logit
 
     def normalize(self, obs: torch.Tensor) -> torch.Tensor:
         return (obs - self.obs_mean) / self.obs_std

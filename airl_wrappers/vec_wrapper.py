@@ -15,7 +15,8 @@ from airl_wrappers.wrappers import (
 
 
 class LearnedRewardVecEnvWrapper(VecEnvWrapper):
-    """Batched `LearnedRewardWrapper`: rewards g(s_t[, a_t]), env rewards in infos.
+    """Batched `LearnedRewardWrapper`: rewards g(s_t[, a_t]) (plus the absorbing-state value
+    at true terminations), env rewards in infos.
 
     Wrap the raw VecEnv and put any VecNormalize on top: the reward takes original
     observations.
@@ -51,8 +52,11 @@ class LearnedRewardVecEnvWrapper(VecEnvWrapper):
         acts = None if self.reward.state_only else self._actions
         rewards = self.reward.g(self._obs, acts).astype(np.float32).reshape(-1)
         checked_rewards(rewards, self._obs)
-        for info, env_reward in zip(infos, env_rewards, strict=True):
+        absorbing = self.reward.absorbing_value
+        for i, (info, env_reward) in enumerate(zip(infos, env_rewards, strict=True)):
             info["env_reward"] = float(env_reward)
+            if dones[i] and not info.get("TimeLimit.truncated", False):
+                rewards[i] += absorbing
         # Auto-reset already replaced finished envs' obs with the next episode's first one.
         self._obs = np.asarray(obs)
         return obs, rewards, dones, infos

@@ -47,8 +47,11 @@ def check_reward_fits(reward: LearnedReward, observation_space: Any, action_spac
 class LearnedRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
     """Replace the reward by the learned g(s_t) (or g(s_t, a_t)) of the state acted in.
 
-    The environment's own reward stays available as ``info["env_reward"]``. Episode ends are
-    unchanged. Apply it to the raw environment, below any observation normalisation.
+    At a true termination (not a time limit) the step also earns the reward's absorbing-state
+    value γ·r_abs / (1 − γ) (`LearnedReward.absorbing_value`, 0 if it has none): the return
+    the absorbing state would have paid had the episode gone on in it. The environment's own
+    reward stays available as ``info["env_reward"]``. Episode ends are unchanged. Apply it to
+    the raw environment, below any observation normalisation.
     """
 
     def __init__(
@@ -79,6 +82,8 @@ class LearnedRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCons
         acts = None if self.reward.state_only else np.asarray(action)[None]
         obs_row = np.asarray(self._obs)[None]
         learned = float(checked_rewards(self.reward.g(obs_row, acts), obs_row)[0])
+        if terminated:
+            learned += self.reward.absorbing_value
         self._obs = obs
         info["env_reward"] = env_reward
         return obs, learned, terminated, truncated, info

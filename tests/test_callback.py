@@ -152,7 +152,9 @@ def test_relabelled_rewards_and_gae(pendulum_demos: Demonstrations, policy_rewar
 def test_terminations_zero_next_potential_and_warn(cartpole_demos: Demonstrations) -> None:
     env = make_vec_env("CartPole-v1", n_envs=2, seed=1, env_kwargs={"max_episode_steps": 60})
     model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, n_epochs=1, seed=0)
-    airl = AIRLCallback(cartpole_demos, state_only=False, seed=0, disc_batch_size=16)
+    airl = AIRLCallback(
+        cartpole_demos, state_only=False, seed=0, disc_batch_size=16, absorbing=False
+    )
     with pytest.warns(UserWarning, match="live longer"):
         snap = learn(model, airl).snapshots[0]
     ends = snap["episode_starts"][1:] == 1.0
@@ -253,20 +255,13 @@ def test_end_to_end_logs_are_finite(
     kwargs = {"n_steps": 64} | ({} if algo is A2C else {"batch_size": 64})
     model = algo("MlpPolicy", env, seed=0, **kwargs)
     airl = AIRLCallback(demos, seed=0, disc_batch_size=32, replay_iterations=2)
-    with pytest.warns() if env_id == "CartPole-v1" else _nullcontext():
-        probe = learn(model, airl, rollouts=3)
+    probe = learn(model, airl, rollouts=3)
     logged = probe.snapshots[-1]["logged"]
     assert len(airl.replay.rollouts) == 2 and airl.n_rounds == 3
-    for key in ("airl/disc_loss", "airl/expert_acc", "airl/policy_acc", "airl/reward_mean"):
+    keys = ["airl/disc_loss", "airl/expert_acc", "airl/policy_acc", "airl/reward_mean"]
+    keys += ["airl/absorbing_reward"]  # on by default, logged even where nothing terminates
+    for key in keys:
         assert key in logged and np.isfinite(logged[key]), key
-
-
-class _nullcontext:
-    def __enter__(self) -> None:
-        return None
-
-    def __exit__(self, *args: object) -> None:
-        return None
 
 
 def test_resumed_discriminator_matches_uninterrupted(pendulum_demos: Demonstrations) -> None:

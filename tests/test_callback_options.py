@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch
@@ -11,7 +13,13 @@ from sb3_contrib import TRPO
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 
-from airl_wrappers import AIRLCallback, Demonstrations, load_reward, snapshot_path
+from airl_wrappers import (
+    AIRLCallback,
+    Demonstrations,
+    collect_demonstrations,
+    load_reward,
+    snapshot_path,
+)
 from airl_wrappers.metrics import pearson
 from airl_wrappers.policy_density import clipped_gaussian_log_prob
 from airl_wrappers.reward_net import RewardNet
@@ -150,8 +158,9 @@ def test_bad_options_are_named(
         AIRLCallback(pendulum_demos, **kwargs)
 
 
+@pytest.mark.parametrize("absorbing", [False, True])
 def test_relabelled_reward_at_a_true_termination_drops_h_of_the_next_state(
-    cartpole_demos: Demonstrations,
+    cartpole_demos: Demonstrations, absorbing: bool
 ) -> None:
     # CartPole with a 12-step time limit: a random policy both falls (terminated) and runs
     # out of time (truncated) within one 64-step rollout of each of 2 envs.
@@ -164,9 +173,13 @@ def test_relabelled_reward_at_a_true_termination_drops_h_of_the_next_state(
         disc_batch_size=16,
         entropy_weight=0.5,
         policy_reward="f",  # the policy's reward holds h(s'), which a termination must drop
+        absorbing=absorbing,
     )
-    with pytest.warns(UserWarning, match="live longer"):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         snap = learn(model, airl).snapshots[0]
+    # Absorbing states are the remedy the warning would otherwise ask for.
+    assert any("live longer" in str(w.message) for w in caught) != absorbing
     terminated = snap["terminated"].astype(bool)
     truncated = (snap["episode_starts"][1:] == 1.0) & ~terminated[:-1]
     assert terminated.any() and truncated.any()
@@ -177,8 +190,11 @@ def test_relabelled_reward_at_a_true_termination_drops_h_of_the_next_state(
         g = airl.reward_net.g(obs).numpy().reshape(64, 2)
         h, h_next = (airl.reward_net.h(x).numpy().reshape(64, 2) for x in (obs, next_obs))
     log_pi = snap["log_probs"]
-    # by hand, at a true termination: f = g(s) + γ·0·h(s') − h(s)
-    expected = g - h - 0.5 * log_pi
+    # by hand, at a true termination: f = g(s) + γ·0·h(s') − h(s), and with absorbing states
+    # the absorbing state's reward r_abs over its tail, Σ_{k≥1} 0.9ᵏ·r_abs = 9·r_abs
+    r_abs = float(snap["net"]["absorbing_logit"]) if absorbing else 0.0
+    assert (r_abs < -1e-3) == absorbing  # only policy episodes terminate: ending is not expert-like
+    expected = g - h - 0.5 * log_pi + np.where(terminated, 9.0 * r_abs, 0.0)
     np.testing.assert_allclose(
         snap["rewards"][terminated], expected[terminated], rtol=1e-5, atol=1e-5
     )
@@ -215,3 +231,73 @@ def test_after_a_few_rounds_the_discriminator_ranks_expert_above_policy(
         )
         assert float(airl.trainer.logits(expert).mean()) > float(airl.trainer.logits(policy).mean())
     assert float(f_expert) > float(f_policy) + 1.0  # about 2 apart; swapped, about 3 the other way
+
+
+@pytest.mark.parametrize("absorbing", [False, True])
+def test_each_terminated_expert_episode_visits_the_absorbing_state_once(
+    absorbing: bool,
+) -> None:
+    # Pushing right always topples the pole: every episode truly terminates, one by time limit.
+    env = gym.make("CartPole-v1", max_episode_steps=500)
+    demos = collect_demonstrations(lambda obs: 1, env, 3, seed=0)
+    short = collect_demonstrations(lambda obs: 1, gym.make("CartPole-v1", max_episode_steps=4), 1)
+    demos = Demonstrations(demos.episodes + short.episodes, demos.metadata)
+    assert [ep.terminated for ep in demos.episodes] == [True, True, True, False]
+    airl = AIRLCallback(demos, absorbing=absorbing)
+    airl.init_callback(PPO("MlpPolicy", make_vec_env("CartPole-v1"), n_steps=64, seed=0))
+    steps = sum(len(ep) for ep in demos.episodes)
+    assert len(airl.expert["obs"]) == steps + 3 * absorbing
+    assert airl.expert["absorbing"].sum() == 3 * absorbing
+    assert not airl.expert["absorbing"][:steps].any()  # appended after the real rows
+
+
+def test_absorbing_states_change_nothing_where_no_episode_terminates(
+    pendulum_demos: Demonstrations,
+) -> None:
+    # Pendulum only ever truncates: the default (absorbing on) must give the old numbers.
+    runs = []
+    for absorbing in (True, False):
+        airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, absorbing=absorbing)
+        runs.append((airl, learn(pendulum_trpo(), airl, rollouts=2).snapshots))
+    (on, on_snaps), (off, off_snaps) = runs
+    for a, b in zip(on_snaps, off_snaps, strict=True):
+        np.testing.assert_array_equal(a["rewards"], b["rewards"])
+        np.testing.assert_array_equal(a["advantages"], b["advantages"])
+    assert on.reward_net is not None and off.reward_net is not None
+    assert on.reward_net.absorbing_logit is not None
+    assert float(on.reward_net.absorbing_logit.detach()) == 0.0  # never trained: no such row
+    off_state = off.reward_net.state_dict()
+    for key, value in on.reward_net.state_dict().items():
+        if key != "absorbing_logit":
+            torch.testing.assert_close(value, off_state[key], rtol=0, atol=0)
+
+
+def test_horizon_weights_give_each_absorbing_row_the_steps_its_episode_missed() -> None:
+    # Episodes of a 40-step limit that topple early: the absorbing row of one that ended after
+    # t steps weighs 40 − t, for expert rows here and for policy rows in the replay.
+    env = gym.make("CartPole-v1", max_episode_steps=40)
+    demos = collect_demonstrations(lambda obs: 1, env, 2, seed=0)
+    lengths = [len(ep) for ep in demos.episodes]
+    assert all(ep.terminated for ep in demos.episodes) and max(lengths) < 40
+    model = PPO(
+        "MlpPolicy",
+        make_vec_env("CartPole-v1", n_envs=2, seed=0, env_kwargs={"max_episode_steps": 40}),
+        n_steps=64,
+        batch_size=64,
+        n_epochs=1,
+        seed=0,
+    )
+    airl = AIRLCallback(demos, absorbing_weight="horizon", seed=0, disc_batch_size=16)
+    snap = learn(model, airl).snapshots[0]
+    expert_weights = airl.expert["weight"][airl.expert["absorbing"] == 1.0]
+    np.testing.assert_array_equal(expert_weights, [40 - t for t in lengths])
+    # the policy's episode lengths, counted from the rollout's own episode starts
+    starts = np.vstack([np.ones((1, 2)), snap["episode_starts"][1:]])
+    expected = []
+    for t, i in zip(*np.nonzero(snap["terminated"]), strict=True):
+        begun = np.flatnonzero(starts[: t + 1, i])[-1]
+        expected.append(40 - (t - begun + 1))
+    rows = airl.replay.rollouts[-1]
+    np.testing.assert_array_equal(rows["weight"][rows["absorbing"] == 1.0], expected)
+    with pytest.raises(ValueError, match="absorbing_weight"):
+        AIRLCallback(demos, absorbing_weight="steps")  # type: ignore[arg-type]

@@ -12,6 +12,7 @@ from airl_wrappers.discriminator import (
     DiscriminatorTrainer,
     airl_logits,
     discriminator_loss,
+    interpolate,
 )
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
 
@@ -40,7 +41,7 @@ def test_training_separates_expert_from_policy() -> None:
 
     def batch(centre: float) -> Batch:
         obs = centre + 0.1 * torch.randn(n, 1)
-        return Batch(obs, torch.zeros(n, 1), obs, torch.zeros(n), torch.zeros(n))
+        return Batch(obs, torch.zeros(n, 1), obs, torch.zeros(n), torch.zeros(n), torch.zeros(n))
 
     for _ in range(200):
         metrics = trainer.step(batch(1.0), batch(-1.0))
@@ -62,6 +63,7 @@ def test_gail_logit_is_d_of_state_and_action() -> None:
         torch.zeros(1, 1),
         torch.zeros(1),
         torch.tensor([-7.0]),
+        torch.zeros(1),
     )
     # 2·1 − 1·3 + 0.5 = −0.5; log π plays no part in GAIL's logit
     assert DiscriminatorTrainer(net).logits(batch).item() == pytest.approx(-0.5)
@@ -88,7 +90,8 @@ def test_gradient_penalty_of_a_linear_f_by_hand() -> None:
 
     def batch(centre: float, terminated: float) -> Batch:
         obs = centre + torch.randn(n, 2)
-        return Batch(obs, torch.zeros(n, 1), obs + 1, torch.full((n,), terminated), torch.zeros(n))
+        zero = torch.zeros(n)
+        return Batch(obs, torch.zeros(n, 1), obs + 1, torch.full((n,), terminated), zero, zero)
 
     trainer = DiscriminatorTrainer(
         net, grad_penalty=2.0, generator=torch.Generator().manual_seed(0)
@@ -121,8 +124,8 @@ def test_gradient_penalty_flattens_f_between_the_classes() -> None:
         for _ in range(300):
             e, p = 1.0 + 0.05 * torch.randn(n, 1), -1.0 + 0.05 * torch.randn(n, 1)
             expert, policy = (
-                Batch(e, zero[:, None], e, zero, zero),
-                Batch(p, zero[:, None], p, zero, zero),
+                Batch(e, zero[:, None], e, zero, zero, zero),
+                Batch(p, zero[:, None], p, zero, zero, zero),
             )
             metrics = trainer.step(expert, policy)
         with torch.no_grad():
@@ -134,3 +137,42 @@ def test_gradient_penalty_flattens_f_between_the_classes() -> None:
     gap, metrics = train(0.1)
     assert metrics["expert_acc"] == 1.0 and metrics["policy_acc"] == 1.0
     assert 0 < gap < 0.25 * free_gap
+
+
+def test_absorbing_rows_take_the_absorbing_logit_and_learn_who_ends_there() -> None:
+    # Only policy episodes terminate: the absorbing state is policy-like, so its logit falls;
+    # when only expert episodes end there, it rises. Other rows keep f − log π.
+    def train(expert_ends: bool) -> float:
+        torch.manual_seed(0)
+        net = RewardNet(RewardNetConfig(obs_dim=1, act_dim=1, gamma=0.9, absorbing=True))
+        trainer = DiscriminatorTrainer(net, lr=1e-2, grad_penalty=1.0)
+        n = 32
+        flags = torch.zeros(n)
+        flags[:4] = 1.0
+        for _ in range(100):
+            e, p = torch.randn(n, 1), torch.randn(n, 1)  # the same states: only the ends differ
+            zero = torch.zeros(n)
+            expert = Batch(e, zero[:, None], e, zero, zero, flags if expert_ends else zero)
+            policy = Batch(p, zero[:, None], p, zero, zero, zero if expert_ends else flags)
+            trainer.step(expert, policy)
+        assert net.absorbing_logit is not None
+        batch = Batch(e, zero[:, None], e, zero, zero, flags)
+        with torch.no_grad():
+            logits = trainer.logits(batch)
+            f = net.f(e, None, e, zero)
+        torch.testing.assert_close(logits[:4], net.absorbing_logit.expand(4))
+        torch.testing.assert_close(logits[4:], f[4:])
+        return float(net.absorbing_logit.detach())
+
+    assert train(expert_ends=False) < -0.5
+    assert train(expert_ends=True) > 0.5
+
+
+def test_interpolated_rows_with_an_absorbing_end_are_absorbing() -> None:
+    zero, one = torch.zeros(2), torch.tensor([1.0, 0.0])
+    obs = torch.zeros(2, 1)
+    expert = Batch(obs, obs, obs, zero, zero, one)
+    policy = Batch(obs + 1, obs, obs + 1, zero, zero, one.flip(0))
+    mixed = interpolate(expert, policy, torch.Generator().manual_seed(0))
+    assert mixed.absorbing.tolist() == [1.0, 1.0]
+    assert interpolate(policy, policy, None).absorbing.tolist() == [0.0, 1.0]

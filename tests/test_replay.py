@@ -5,7 +5,7 @@ import pytest
 import torch
 from gymnasium import spaces
 
-from airl_wrappers.replay import RolloutReplay, rollout_rows
+from airl_wrappers.replay import RolloutReplay, draw, rollout_rows, with_absorbing_rows
 
 
 def rollout(tag: int, n: int = 4) -> dict[str, np.ndarray]:
@@ -77,3 +77,50 @@ def test_current_share_draws_that_share_from_the_newest_rollout_shuffled() -> No
     assert per_batch.min() > 0.3 and per_batch.max() < 0.9
     uniform = replay.sample(400, torch.Generator().manual_seed(0))["obs"][:, 0]
     assert (uniform == 4).sum() == pytest.approx(80, abs=25)
+
+
+def test_one_absorbing_row_follows_each_true_termination() -> None:
+    terminated = np.array([[0.0, 1.0], [1.0, 0.0], [0.0, 1.0]])  # 3 steps x 2 envs
+    obs = np.arange(6, dtype=np.float32).reshape(3, 2, 1) + 1
+    acts = np.ones((3, 2))
+    rows = rollout_rows(spaces.Discrete(2), obs, obs + 10, terminated, acts, acts)
+    assert rows["absorbing"].tolist() == [0.0] * 6
+    assert len(with_absorbing_rows({**rows, "terminated": np.zeros(6)})["obs"]) == 6
+    out = with_absorbing_rows(rows)
+    assert len(out["obs"]) == 9 and out["absorbing"].tolist() == [0.0] * 6 + [1.0] * 3
+    np.testing.assert_array_equal(out["obs"][:6], rows["obs"])  # the rollout keeps its order
+    assert not out["obs"][6:].any() and not out["terminated"][6:].any()
+    assert {len(v) for v in out.values()} == {9}
+
+
+def test_checkpoints_from_before_absorbing_states_resume() -> None:
+    replay = RolloutReplay(capacity=2)
+    replay.add(rollout(1))
+    state = replay.state_dict()
+    other = RolloutReplay()
+    other.load_state_dict(state)
+    assert other.rollouts[0]["absorbing"].tolist() == [0.0] * 4
+
+
+def test_weighted_rows_are_drawn_in_proportion_and_unit_weights_draw_as_before() -> None:
+    weights = np.array([1.0, 1.0, 8.0], np.float32)
+    idx = draw(3, 20_000, torch.Generator().manual_seed(0), weights)
+    np.testing.assert_allclose(np.bincount(idx, minlength=3) / 20_000, [0.1, 0.1, 0.8], atol=0.01)
+    plain = draw(3, 50, torch.Generator().manual_seed(1), np.ones(3, np.float32))
+    np.testing.assert_array_equal(
+        plain, torch.randint(3, (50,), generator=torch.Generator().manual_seed(1)).numpy()
+    )
+    rows = rollout_rows(
+        spaces.Discrete(2),
+        np.zeros((2, 1)),
+        np.zeros((2, 1)),
+        np.array([1.0, 1.0]),
+        np.ones(2),
+        np.ones(2),
+    )
+    out = with_absorbing_rows(rows, np.array([7.0, 3.0]))
+    assert out["weight"].tolist() == [1.0, 1.0, 7.0, 3.0]
+    replay = RolloutReplay(2)
+    replay.add(out)
+    sampled = replay.sample(10_000, torch.Generator().manual_seed(0))
+    assert sampled["absorbing"].mean() == pytest.approx(10 / 12, abs=0.02)

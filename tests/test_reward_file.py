@@ -110,3 +110,16 @@ def test_other_format_version_names_both_versions(
 def test_no_temporary_files_left_behind(tmp_path: Path) -> None:
     rf.save_reward_file(tmp_path / "r.airl", make_net(), OBS, ACT)
     assert [p.name for p in tmp_path.iterdir()] == ["r.airl"]
+
+
+def test_the_absorbing_reward_survives_the_round_trip(tmp_path: Path) -> None:
+    cfg = RewardNetConfig(obs_dim=3, act_dim=1, gamma=0.95, absorbing=True)
+    net = RewardNet(cfg)
+    assert net.absorbing_logit is not None
+    with torch.no_grad():
+        net.absorbing_logit.fill_(0.5)
+    loaded = load_reward(rf.save_reward_file(tmp_path / "a.airl", net, OBS, ACT))
+    assert loaded.net.config.absorbing
+    assert loaded.absorbing_value == pytest.approx(0.95 * 0.5 / 0.05)
+    plain = load_reward(rf.save_reward_file(tmp_path / "p.airl", make_net(), OBS, ACT))
+    assert plain.absorbing_value == 0.0

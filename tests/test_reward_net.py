@@ -76,3 +76,26 @@ def test_default_architecture_is_linear_g_and_two_layer_h() -> None:
     assert [type(m).__name__ for m in net.g_net] == ["Linear"]
     widths = [m.out_features for m in net.h_net if isinstance(m, torch.nn.Linear)]
     assert widths == [32, 32, 1]
+
+
+def test_absorbing_value_is_the_discounted_tail_of_its_reward() -> None:
+    # Σ_{k≥1} 0.9ᵏ·(−2) = 0.9·(−2) / (1 − 0.9) = −18
+    net = RewardNet(RewardNetConfig(obs_dim=2, act_dim=1, gamma=0.9, absorbing=True))
+    assert net.absorbing_logit is not None and float(net.absorbing_logit) == 0.0
+    with torch.no_grad():
+        net.absorbing_logit.fill_(-2.0)
+    assert float(net.absorbing_value()) == pytest.approx(-18.0)
+    rows = net.absorbing_rows(torch.tensor([5.0, 6.0, 7.0]), torch.tensor([0.0, 1.0, 0.0]))
+    torch.testing.assert_close(rows, torch.tensor([5.0, -2.0, 7.0]))
+    plain = RewardNet(RewardNetConfig(obs_dim=2, act_dim=1, gamma=0.9))
+    assert plain.absorbing_logit is None and float(plain.absorbing_value()) == 0.0
+    assert "absorbing_logit" not in plain.state_dict()  # old reward files load unchanged
+    with pytest.raises(ValueError, match="gamma < 1"):
+        RewardNet(RewardNetConfig(obs_dim=2, act_dim=1, gamma=1.0, absorbing=True))
+
+
+def test_configs_written_before_absorbing_states_read_as_without() -> None:
+    config = RewardNetConfig(obs_dim=2, act_dim=1, absorbing=True)
+    old = {k: v for k, v in config.to_dict().items() if k != "absorbing"}
+    assert RewardNetConfig.from_dict(config.to_dict()).absorbing
+    assert not RewardNetConfig.from_dict(old).absorbing

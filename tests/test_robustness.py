@@ -24,6 +24,7 @@ from gymnasium import spaces
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from sb3_contrib import TRPO
+from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 
 from airl_wrappers import (
@@ -500,9 +501,18 @@ def test_a_negative_or_nan_entropy_weight_is_refused(
         AIRLCallback(pendulum_demos, entropy_weight=alpha)
 
 
+def test_absorbing_states_without_a_discount_are_refused(
+    pendulum_demos: Demonstrations,
+) -> None:
+    model = PPO("MlpPolicy", "Pendulum-v1", n_steps=64, gamma=1.0, seed=0)
+    with pytest.raises(ValueError, match="absorbing=False"):
+        AIRLCallback(pendulum_demos).init_callback(model)
+    AIRLCallback(pendulum_demos, absorbing=False).init_callback(model)
+
+
 def test_missing_shipped_demonstrations_name_the_installed_command() -> None:
-    with pytest.raises(FileNotFoundError, match="airl-wrappers collect EXPERT.zip CartPole-v1"):
-        demos_path("CartPole-v1")
+    with pytest.raises(FileNotFoundError, match="airl-wrappers collect EXPERT.zip MountainCar-v0"):
+        demos_path("MountainCar-v0")
 
 
 # ------------------------------------------------------------------ non-finite numbers

@@ -123,3 +123,44 @@ def test_step_before_reset_is_refused(pendulum_reward: Path) -> None:
     env = LearnedRewardWrapper(gym.make("Pendulum-v1"), pendulum_reward)
     with pytest.raises(gym.error.ResetNeeded):
         env.step(np.zeros(1, np.float32))
+
+
+def absorbing_reward_file(path: Path, r_abs: float) -> Path:
+    """A CartPole reward with g = 1 everywhere, γ = 0.9 and an absorbing reward ``r_abs``."""
+    env = gym.make("CartPole-v1")
+    net = RewardNet(RewardNetConfig(4, 2, state_only=True, gamma=0.9, absorbing=True))
+    with torch.no_grad():
+        for p in net.parameters():
+            p.zero_()
+        net.g_net[-1].bias.fill_(1.0)  # type: ignore[union-attr]
+        assert net.absorbing_logit is not None
+        net.absorbing_logit.fill_(r_abs)
+    return save_reward_file(path, net, env.observation_space, env.action_space)
+
+
+def test_a_true_termination_earns_the_absorbing_tail_and_a_time_limit_does_not(
+    tmp_path: Path,
+) -> None:
+    path = absorbing_reward_file(tmp_path / "abs.airl", -2.0)
+    assert load_reward(path).absorbing_value == pytest.approx(-18.0)  # 0.9·(−2) / 0.1
+    for limit in (500, 5):  # CartPole falls under a constant push; or the 5-step limit ends it
+        env = LearnedRewardWrapper(gym.make("CartPole-v1", max_episode_steps=limit), path)
+        env.reset(seed=0)
+        rewards, terminated, truncated = [], False, False
+        while not (terminated or truncated):
+            _, r, terminated, truncated, _ = env.step(1)
+            rewards.append(r)
+        assert terminated == (limit == 500) and truncated == (limit == 5)
+        expected_last = 1.0 - 18.0 if terminated else 1.0
+        assert rewards[-1] == pytest.approx(expected_last)
+        assert rewards[:-1] == pytest.approx([1.0] * (len(rewards) - 1))
+        venv = LearnedRewardVecEnvWrapper(
+            DummyVecEnv([lambda n=limit: gym.make("CartPole-v1", max_episode_steps=n)]), path
+        )
+        venv.seed(0)
+        venv.reset()
+        vec_rewards = []
+        for _ in range(len(rewards)):
+            _, r_vec, _, _ = venv.step(np.array([1]))
+            vec_rewards.append(float(r_vec[0]))
+        assert vec_rewards == pytest.approx(rewards)
