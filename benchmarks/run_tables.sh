@@ -46,8 +46,9 @@ RUN_OUT="$OUT/mlp_g" run benchmarks.imitation $OLD --env Swimmer-v5 --seeds 3 --
 RUN_OUT="$OUT/mlp_g" run benchmarks.imitation $OLD --env HalfCheetah-v5 --seeds 3 --policy-reward g \
   --steps 500000 --g-hidden 32,32 --methods airl_state_only airl_state_action
 # The disabled ant at 0.3 of App. D's budget, batches of 5000 so that it still gets 60 TRPO
-# updates per phase.
-run benchmarks.transfer $OLD --task ant --seeds 3 --steps 300000 --transfer-steps 300000 \
+# updates per phase. Measured as --task ant (docs/results/transfer_ant.*) before that task became
+# the authors' ant; the same pair is now --task ant-gymnasium, with outputs of that name.
+run benchmarks.transfer $OLD --task ant-gymnasium --seeds 3 --steps 300000 --transfer-steps 300000 \
   --n-steps 5000 --policy-reward g --g-hidden 32,32
 # The maze's state-only reward did not transfer. A fix is chosen on the validation maze (gaps at
 # both ends), never on the test maze: an L2 penalty on g and h, 2 seeds per value...

@@ -4,7 +4,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
 mkdir -p runs/experts
-for env in airl_wrappers/PointMazeTrain-v0 Swimmer-v5 HalfCheetah-v5 airl_wrappers/Ant-v0 Ant-v5; do
+# The shipped sets; AntGymnasium-v0 is the ant that was airl_wrappers/Ant-v0 when they were made.
+for env in airl_wrappers/PointMazeTrain-v0 Swimmer-v5 HalfCheetah-v5 airl_wrappers/AntGymnasium-v0 Ant-v5; do
   "$PY" -m benchmarks.train_experts --env "$env" --seed "${SEED:-0}" \
     > "runs/experts/$(echo "$env" | tr / _).log" 2>&1
 done

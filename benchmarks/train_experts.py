@@ -106,12 +106,50 @@ EXPERTS: dict[str, ExpertConfig] = {
     # Fewer episodes where observations are wide: the shipped demos stay under 30 MB.
     "HalfCheetah-v5": ExpertConfig("ppo", 1_000_000, 1, MUJOCO_PPO, 25, normalize=True),
     "Ant-v5": ExpertConfig("ppo", 1_000_000, 1, MUJOCO_PPO, 10, normalize=True),
-    "airl_wrappers/Ant-v0": ExpertConfig("ppo", 600_000, 1, MUJOCO_PPO, 25, normalize=True),
+    # The ant the shipped ant demonstrations came from (then called airl_wrappers/Ant-v0).
+    "airl_wrappers/AntGymnasium-v0": ExpertConfig(
+        "ppo", 600_000, 1, MUJOCO_PPO, 25, normalize=True
+    ),
+    # The authors' ant (gear 30, 111 observations): no demonstrations shipped yet. The other
+    # MuJoCo experts' PPO until issue 14 picks one (the authors' was TRPO with entropy weight
+    # 0.1, 1500 iterations of 20000 steps: inverse_rl's scripts/ant_data_collect.py).
+    "airl_wrappers/Ant-v0": ExpertConfig("ppo", 1_000_000, 1, MUJOCO_PPO, 25, normalize=True),
     # Swimmer needs a discount close to 1 (rl-zoo3 uses 0.9999).
     "Swimmer-v5": ExpertConfig(
         "trpo", 500_000, 2, {"gamma": 0.9999, "n_steps": 1024}, normalize=False
     ),
     "airl_wrappers/PointMazeTrain-v0": ExpertConfig("trpo", 300_000, 4, {"n_steps": 512}),
+    # Envs that terminate, for absorbing states (issue 13). rl-zoo3's tuned PPO for CartPole.
+    "CartPole-v1": ExpertConfig(
+        "ppo",
+        100_000,
+        8,
+        {
+            "n_steps": 32,
+            "batch_size": 256,
+            "gae_lambda": 0.8,
+            "gamma": 0.98,
+            "n_epochs": 20,
+            "learning_rate": 1e-3,
+        },
+    ),
+    # Acrobot terminates when the tip swings up: the expert ends early, the random policy not.
+    "Acrobot-v1": ExpertConfig(
+        "ppo",
+        300_000,
+        16,
+        {"n_steps": 256, "gae_lambda": 0.94, "gamma": 0.99, "n_epochs": 4},
+        normalize=True,
+    ),
+    # rl-zoo3's TRPO for Hopper; it falls (terminates) when unhealthy.
+    "Hopper-v5": ExpertConfig(
+        "trpo",
+        1_000_000,
+        2,
+        {"n_steps": 1024, "batch_size": 128, "gamma": 0.99, "gae_lambda": 0.95},
+        n_episodes=50,
+        normalize=True,
+    ),
 }
 
 

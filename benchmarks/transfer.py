@@ -2,6 +2,7 @@
 
     python -m benchmarks.transfer --task pointmaze --seeds 5
     python -m benchmarks.transfer --task ant --seeds 5 --steps 500000 --transfer-steps 500000
+    python -m benchmarks.transfer --task ant-gymnasium --seeds 3   # the earlier, Ant-v5 pair
     python -m benchmarks.transfer --task pointmaze-validation --seeds 2 --disc-weight-decay 1e-3
 
 Methods, each scored by the TRUE return of its final policy on the test env (deterministic
@@ -120,6 +121,13 @@ TASKS: dict[str, Task] = {
 # that the test maze scores only the final choice (never tune on the test environment).
 TASKS["pointmaze-validation"] = replace(
     TASKS["pointmaze"], test_id="airl_wrappers/PointMazeValidation-v0"
+)
+# The ant pair that "ant" ran on before it became the authors' ant (docs/envs.md): the shipped
+# demonstrations and docs/results.md's disabled-ant rows (transfer_ant.*) are of this pair.
+TASKS["ant-gymnasium"] = replace(
+    TASKS["ant"],
+    train_id="airl_wrappers/AntGymnasium-v0",
+    test_id="airl_wrappers/DisabledAntGymnasium-v0",
 )
 METHODS = ("airl_state_only", "airl_state_action", "gail", "oracle", "random")
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -83,6 +84,35 @@ def test_missing_demos_name_the_command_that_makes_them(
     assert exit_info.value.code == 2
     assert f"python -m benchmarks.train_experts --env {env_id}" in capsys.readouterr().err
     assert not (tmp_path / "work").exists()  # failed before any training
+
+
+def test_ant_tasks_are_the_authors_ant_and_the_earlier_gymnasium_pair(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    ant, earlier = transfer.TASKS["ant"], transfer.TASKS["ant-gymnasium"]
+    assert (ant.train_id, ant.test_id) == ("airl_wrappers/Ant-v0", "airl_wrappers/DisabledAnt-v0")
+    pair = ("airl_wrappers/AntGymnasium-v0", "airl_wrappers/DisabledAntGymnasium-v0")
+    assert (earlier.train_id, earlier.test_id) == pair
+    assert replace(earlier, train_id=ant.train_id, test_id=ant.test_id) == ant  # only the ids
+    # The earlier pair still runs on the demonstrations shipped for it.
+    phases = capture_phases(monkeypatch, transfer)
+    args = transfer.build_parser().parse_args(["--task", "ant-gymnasium"])
+    task, settings = transfer.settings_of(args)
+    assert settings["train_id"] == pair[0]
+    with pytest.raises(_Stop):
+        transfer.make_methods(task, tmp_path, args)["airl_state_only"](0)
+    assert phases[0].env_id == pair[0] and phases[0].airl is not None
+    assert phases[0].airl["demonstrations"] == str(demos_path(pair[0]))
+
+
+@pytest.mark.slow
+def test_train_experts_takes_the_authors_ant(tmp_path: Path) -> None:
+    argv = ["--env", "airl_wrappers/Ant-v0", "--steps", "512", "--episodes", "1", "--chunks", "1"]
+    train_experts.main([*argv, "--workdir", str(tmp_path / "w"), "--out", str(tmp_path / "out")])
+    demos = load_demonstrations(tmp_path / "out" / "airl_wrappers__Ant-v0.npz")
+    env = gym.make("airl_wrappers/Ant-v0")
+    demos.validate(env.observation_space, env.action_space)
+    assert demos.n_transitions == 500 and env.observation_space.shape == (111,)
 
 
 class Interrupted(Exception):

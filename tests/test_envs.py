@@ -13,18 +13,21 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-pytest.importorskip("mujoco")
+mujoco = pytest.importorskip("mujoco")
 
 import airl_wrappers.envs as airl_envs  # noqa: E402
-from airl_wrappers.envs import ant, point_maze  # noqa: E402
+from airl_wrappers.envs import ant, ant_gymnasium, point_maze  # noqa: E402
 
 MAZE_TRAIN = "airl_wrappers/PointMazeTrain-v0"
 MAZE_TEST = "airl_wrappers/PointMazeTest-v0"
 ANT = "airl_wrappers/Ant-v0"
 DISABLED_ANT = "airl_wrappers/DisabledAnt-v0"
+GYM_ANT = "airl_wrappers/AntGymnasium-v0"
+GYM_DISABLED_ANT = "airl_wrappers/DisabledAntGymnasium-v0"
 MAZE_VALIDATION = "airl_wrappers/PointMazeValidation-v0"
 MAZE_MIDDLE = "airl_wrappers/PointMazeValidationMiddle-v0"
-ALL_IDS = (MAZE_TRAIN, MAZE_TEST, MAZE_VALIDATION, MAZE_MIDDLE, ANT, DISABLED_ANT)
+ANTS = (ANT, DISABLED_ANT, GYM_ANT, GYM_DISABLED_ANT)
+ALL_IDS = (MAZE_TRAIN, MAZE_TEST, MAZE_VALIDATION, MAZE_MIDDLE, *ANTS)
 
 # Waypoints through the gap at the left end (x ~ 0.05) or the right end (x ~ 0.5, or 0.56 at
 # the far right) of the barrier at y = 0.3, or right of the goal (x ~ 0.425), then to the
@@ -109,7 +112,9 @@ def test_deterministic_under_seed(env_id: str) -> None:
     assert not np.array_equal(env_a.reset(seed=8)[0], first[0])
 
 
-@pytest.mark.parametrize("pair", [(MAZE_TRAIN, MAZE_TEST), (ANT, DISABLED_ANT)])
+@pytest.mark.parametrize(
+    "pair", [(MAZE_TRAIN, MAZE_TEST), (ANT, DISABLED_ANT), (GYM_ANT, GYM_DISABLED_ANT)]
+)
 def test_train_and_test_share_spaces(pair: tuple[str, str]) -> None:
     train, test = (gym.make(env_id) for env_id in pair)
     assert train.observation_space == test.observation_space
@@ -206,8 +211,7 @@ def test_maze_reward_is_negative_distance_minus_control_cost() -> None:
         (MAZE_TEST, 100),
         (MAZE_VALIDATION, 100),
         (MAZE_MIDDLE, 100),
-        (ANT, 500),
-        (DISABLED_ANT, 500),
+        *((env_id, 500) for env_id in ANTS),
     ],
 )
 def test_fixed_horizon_without_termination(env_id: str, horizon: int) -> None:
@@ -220,8 +224,182 @@ def test_fixed_horizon_without_termination(env_id: str, horizon: int) -> None:
         assert truncated == (t == horizon)
 
 
-def test_ant_never_terminates_even_when_flipped() -> None:
-    env = gym.make(DISABLED_ANT)
+# --- the authors' ant (Ant-v0, DisabledAnt-v0): inverse_rl/envs/ant_env.py, gear=30 -----------
+
+JOINTS = ("hip_4", "ankle_4", "hip_1", "ankle_1", "hip_2", "ankle_2", "hip_3", "ankle_3")
+CRIPPLED = {"hip_3", "ankle_3", "hip_4", "ankle_4"}
+ZERO_ACTION = np.zeros(8, dtype=np.float32)
+
+
+def motor_joints(model: Any) -> list[str]:
+    return [model.joint(model.actuator_trnid[i, 0]).name for i in range(model.nu)]
+
+
+def motor_gears(model: Any) -> dict[str, float]:
+    return dict(zip(motor_joints(model), model.actuator_gear[:, 0].tolist(), strict=True))
+
+
+def standing(env_id: str) -> tuple[gym.Env[Any, Any], Any]:
+    """The ant after 40 steps of zero action: on its feet, which press on the floor."""
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    for _ in range(40):
+        env.step(ZERO_ACTION)
+    return env, env.unwrapped
+
+
+def test_authors_ant_gear_is_30_and_1_on_the_four_crippled_motors() -> None:
+    healthy, disabled = (gym.make(i).unwrapped.model for i in (ANT, DISABLED_ANT))  # type: ignore[attr-defined]
+    assert motor_gears(healthy) == dict.fromkeys(JOINTS, 30.0)
+    assert motor_gears(disabled) == {j: 1.0 if j in CRIPPLED else 30.0 for j in JOINTS}
+    # Action i drives the same joint on both ants...
+    assert motor_joints(healthy) == motor_joints(disabled) == list(JOINTS)
+    np.testing.assert_array_equal(disabled.actuator_ctrlrange, [[-1.0, 1.0]] * 8)
+    # ...unless asked for the order of the authors' angry_ant_crippled.
+    authors: Any = gym.make(DISABLED_ANT, authors_motor_order=True).unwrapped
+    order = ["hip_1", "ankle_1", "hip_2", "ankle_2", "hip_3", "ankle_3", "hip_4", "ankle_4"]
+    assert motor_joints(authors.model) == order
+    assert motor_gears(authors.model) == motor_gears(disabled)
+    assert motor_joints(gym.make(ANT, authors_motor_order=True).unwrapped.model) == list(JOINTS)  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize("env_id", [ANT, DISABLED_ANT])
+def test_authors_ant_reward_is_velocity_before_the_step_minus_costs(env_id: str) -> None:
+    env, base = standing(env_id)
+    qvel = base.data.qvel.copy()
+    qvel[0] = 0.7
+    base.set_state(base.data.qpos.copy(), qvel)
+    action = np.array([0.3, -0.2, 0.1, -0.4, 0.25, 0.0, -0.15, 0.3], dtype=np.float32)
+    _, reward, terminated, _, info = env.step(action)
+    forces = base.data.cfrc_ext  # after the step, as the source reads them
+    assert np.abs(forces).max() > 1.0  # so the clip to [-1, 1] matters
+    contact = 0.5e-3 * np.sum(np.square(np.clip(forces, -1.0, 1.0)))
+    ctrl = 0.01 * np.sum(np.square(action.astype(np.float64)))
+    assert contact > 1e-4 and base.data.qpos[2] >= 0.2  # contact cost, no low-torso penalty
+    assert abs(base.data.qvel[0] - 0.7) > 1e-3  # the speed after the step is not the one paid
+    assert reward == pytest.approx(0.7 - ctrl - contact, rel=1e-12, abs=1e-12)
+    expected = {"reward_forward": 0.7, "reward_ctrl": -ctrl, "reward_contact": -contact}
+    assert {k: info[k] for k in expected} == pytest.approx(expected, rel=1e-12, abs=1e-15)
+    assert info["reward_low_torso"] == 0.0 and info["reward_survive"] == 0.0
+    assert not terminated
+
+
+@pytest.mark.parametrize("env_id", [ANT, DISABLED_ANT])
+def test_authors_ant_pays_minus_one_per_step_while_the_torso_is_below_0_2(env_id: str) -> None:
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    base: Any = env.unwrapped
+    # No contacts: nothing holds the torso up or pushes on it, so the reward is the penalty alone.
+    base.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    # (height, vertical speed) before the step; the source tests the height after it.
+    for z, vz, penalty in [(0.15, 0, -1.0), (0.21, -1.0, -1.0), (0.15, 2.0, 0.0), (1.0, 0, 0.0)]:
+        qpos, qvel = base.init_qpos.copy(), np.zeros(base.model.nv)
+        qpos[2], qvel[2] = z, vz
+        base.set_state(qpos, qvel)
+        _, reward, terminated, truncated, info = env.step(ZERO_ACTION)
+        assert (base.data.qpos[2] < 0.2) == (penalty < 0)
+        assert info["reward_low_torso"] == penalty
+        assert reward == pytest.approx(penalty, abs=1e-12)
+        assert not terminated and not truncated
+
+
+@pytest.mark.parametrize("env_id", [ANT, DISABLED_ANT])
+def test_authors_ant_observes_qpos_without_xy_qvel_and_clipped_contact_forces(env_id: str) -> None:
+    env = gym.make(env_id)
+    data = env.unwrapped.data  # type: ignore[attr-defined]
+
+    def check(obs: np.ndarray) -> None:
+        assert obs.shape == env.observation_space.shape == (13 + 14 + 14 * 6,)
+        np.testing.assert_array_equal(obs[:13], data.qpos[2:])
+        np.testing.assert_array_equal(obs[13:27], data.qvel)
+        np.testing.assert_array_equal(obs[27:], np.clip(data.cfrc_ext, -1.0, 1.0).ravel())
+        np.testing.assert_array_equal(obs[27:33], 0.0)  # the world body's row, as in the source
+
+    obs, _ = env.reset(seed=1)
+    check(obs)
+    env.action_space.seed(1)
+    clipped = 0
+    for _ in range(40):
+        obs, *_ = env.step(env.action_space.sample())
+        check(obs)
+        clipped += np.abs(data.cfrc_ext).max() > 1.0 and np.abs(obs[33:]).max() == 1.0
+    assert clipped > 5
+    structure = env.unwrapped.observation_structure  # type: ignore[attr-defined]
+    assert structure == {"skipped_qpos": 2, "qpos": 13, "qvel": 14, "cfrc_ext": 84}
+
+
+@pytest.mark.parametrize("env_id", [ANT, DISABLED_ANT])
+def test_authors_ant_reset_noise_is_uniform_0_1_on_qpos_and_normal_0_1_on_qvel(env_id: str) -> None:
+    env = gym.make(env_id)
+    base: Any = env.unwrapped
+    start = np.zeros(15)
+    start[2], start[3] = 0.75, 1.0  # torso at z = 0.75, upright, every joint at 0
+    np.testing.assert_array_equal(base.init_qpos, start)
+    np.testing.assert_array_equal(base.init_qvel, np.zeros(14))
+    dq, dv = [], []
+    for seed in range(400):
+        env.reset(seed=seed)
+        dq.append(base.data.qpos - start)
+        dv.append(base.data.qvel.copy())
+    qpos_noise, qvel_noise = np.abs(dq), np.array(dv)
+    assert qpos_noise.max() <= 0.1 and qpos_noise.max(axis=0).min() > 0.09  # every coordinate
+    assert qpos_noise.mean() == pytest.approx(0.05, abs=0.003)  # uniform: E|U(-0.1, 0.1)| = 0.05
+    assert qvel_noise.std() == pytest.approx(0.1, abs=0.005) and np.abs(qvel_noise).max() > 0.25
+
+
+def leg_geometry(model: Any, hip: str) -> tuple[float, float, float, float]:
+    """Thigh and ankle capsule lengths per axis (they run along a diagonal of the x-y plane), the
+    ankle's offset on the thigh per axis, and the ankle capsule's radius."""
+    thigh_body = model.joint(hip).bodyid[0]
+    ankle_body = int(np.flatnonzero(model.body_parentid == thigh_body)[0])
+    thigh, ankle = (
+        int(np.flatnonzero(model.geom_bodyid == b)[0]) for b in (thigh_body, ankle_body)
+    )
+    offset = np.abs(model.body_pos[ankle_body][:2])
+    assert offset[0] == pytest.approx(offset[1])
+    per_axis = 2 / np.sqrt(2)  # geom_size[1] is half the capsule's length
+    lengths = model.geom_size[[thigh, ankle], 1] * per_axis
+    return float(lengths[0]), float(lengths[1]), float(offset[0]), float(model.geom_size[ankle, 0])
+
+
+def test_authors_disabled_ant_has_half_length_back_legs() -> None:
+    healthy, disabled = (gym.make(i).unwrapped.model for i in (ANT, DISABLED_ANT))  # type: ignore[attr-defined]
+    full, short = (0.2, 0.4, 0.2, 0.08), (0.1, 0.2, 0.1, 0.08)
+    for hip in ("hip_1", "hip_2", "hip_3", "hip_4"):
+        assert leg_geometry(healthy, hip) == pytest.approx(full)
+        assert leg_geometry(disabled, hip) == pytest.approx(short if hip in CRIPPLED else full)
+    # The source's back_left_leg (-x, -y) and back_right_leg (+x, -y): the side the eyes face.
+    for hip, x_side in (("hip_3", -1.0), ("hip_4", 1.0)):
+        hip_pos = disabled.body_pos[disabled.joint(hip).bodyid[0]]
+        np.testing.assert_allclose(hip_pos, [0.2 * x_side, -0.2, 0.0])
+    assert disabled.body_subtreemass[1] < healthy.body_subtreemass[1]
+
+
+@pytest.mark.parametrize("env_id", [ANT, DISABLED_ANT])
+def test_authors_ant_friction_eyes_and_physics(env_id: str) -> None:
+    base: Any = gym.make(env_id).unwrapped
+    model = base.model
+    np.testing.assert_array_equal(model.geom_friction[:, 0], 1.5)  # the floor's too
+    torso = model.body("torso").id
+    for side in "12":
+        for part in ("eye", "pupil", "brow"):
+            geom = model.geom(f"{part}_{side}")
+            assert geom.bodyid[0] == torso and geom.pos[1] < -0.09  # on the -y side
+    assert model.opt.timestep == 0.01 and model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    assert base.frame_skip == 5
+    assert model.nbody == 14 and model.nq == 15 and model.nv == 14
+
+
+def test_authors_ant_xml_rejects_unexpected_models() -> None:
+    with pytest.raises(ValueError, match="torso"):
+        ant.authors_ant_xml("<mujoco><worldbody/></mujoco>")
+
+
+# --- the earlier pair (AntGymnasium-v0, DisabledAntGymnasium-v0): Gymnasium's Ant-v5 ----------
+
+
+def test_gymnasium_ant_never_terminates_even_when_flipped() -> None:
+    env = gym.make(GYM_DISABLED_ANT)
     env.reset(seed=0)
     base = env.unwrapped
     qpos = base.data.qpos.copy()  # type: ignore[attr-defined]
@@ -234,8 +412,8 @@ def test_ant_never_terminates_even_when_flipped() -> None:
         assert info["reward_survive"] == 0.0
 
 
-@pytest.mark.parametrize("env_id", [ANT, DISABLED_ANT])
-def test_ant_reward_components(env_id: str) -> None:
+@pytest.mark.parametrize("env_id", [GYM_ANT, GYM_DISABLED_ANT])
+def test_gymnasium_ant_reward_components(env_id: str) -> None:
     env = gym.make(env_id)
     env.reset(seed=0)
     env.action_space.seed(1)
@@ -247,11 +425,12 @@ def test_ant_reward_components(env_id: str) -> None:
         assert info["reward_forward"] == pytest.approx(info["x_velocity"])
     # 13 qpos without x, y plus 14 qvel: no contact forces in the observation.
     assert env.observation_space.shape == (27,)
+    assert motor_gears(env.unwrapped.model)["hip_1"] == 150.0  # type: ignore[attr-defined]
 
 
-def test_disabled_ant_legs_are_short_and_weak() -> None:
-    healthy = gym.make(ANT).unwrapped.model  # type: ignore[attr-defined]
-    disabled = gym.make(DISABLED_ANT).unwrapped.model  # type: ignore[attr-defined]
+def test_gymnasium_disabled_ant_legs_are_short_and_weak() -> None:
+    healthy = gym.make(GYM_ANT).unwrapped.model  # type: ignore[attr-defined]
+    disabled = gym.make(GYM_DISABLED_ANT).unwrapped.model  # type: ignore[attr-defined]
     assert healthy.nbody == disabled.nbody and healthy.nu == disabled.nu
 
     def leg_lengths(model: Any, hip: str) -> tuple[float, float]:
@@ -264,26 +443,40 @@ def test_disabled_ant_legs_are_short_and_weak() -> None:
         return float(thigh), float(ankle)
 
     for hip in ("hip_1", "hip_2", "hip_3", "hip_4"):
-        shrunk = hip in ant.DISABLED_JOINTS
+        shrunk = hip in ant_gymnasium.DISABLED_JOINTS
         for full, short in zip(leg_lengths(healthy, hip), leg_lengths(disabled, hip), strict=True):
             assert short == pytest.approx(full * (0.5 if shrunk else 1.0))
     for i in range(healthy.nu):
         joint = healthy.joint(healthy.actuator_trnid[i, 0]).name
         assert disabled.joint(disabled.actuator_trnid[i, 0]).name == joint
         ratio = disabled.actuator_gear[i, 0] / healthy.actuator_gear[i, 0]
-        assert ratio == pytest.approx(1 / 30 if joint in ant.DISABLED_JOINTS else 1.0)
-    assert {"hip_3", "ankle_3", "hip_4", "ankle_4"} == set(ant.DISABLED_JOINTS)
+        assert ratio == pytest.approx(1 / 30 if joint in ant_gymnasium.DISABLED_JOINTS else 1.0)
+    assert {"hip_3", "ankle_3", "hip_4", "ankle_4"} == set(ant_gymnasium.DISABLED_JOINTS)
 
 
-def test_disabled_ant_xml_rejects_unexpected_models() -> None:
+def test_gymnasium_disabled_ant_xml_rejects_unexpected_models() -> None:
     with pytest.raises(ValueError, match="back_leg"):
-        ant.disabled_ant_xml("<mujoco><worldbody/></mujoco>")
+        ant_gymnasium.disabled_ant_xml("<mujoco><worldbody/></mujoco>")
 
 
-@pytest.mark.parametrize("env_id", [MAZE_TRAIN, DISABLED_ANT])
+@pytest.mark.parametrize("env_id", [MAZE_TRAIN, DISABLED_ANT, GYM_DISABLED_ANT])
 def test_pickle_round_trip_keeps_configuration(env_id: str) -> None:
     env: Any = gym.make(env_id).unwrapped
     clone = pickle.loads(pickle.dumps(env))
     assert type(clone) is type(env)
     assert clone.observation_space == env.observation_space
     np.testing.assert_array_equal(clone.model.actuator_gear, env.model.actuator_gear)
+
+
+def test_authors_ant_upside_down_rests_above_0_2_and_is_not_charged() -> None:
+    # What docs/envs.md says of the source's "flipped" penalty: the torso is a sphere of radius
+    # 0.25, so an ant on its back rests at z ~ 0.27 and the penalty does not fire.
+    env = gym.make(ANT)
+    env.reset(seed=0)
+    base: Any = env.unwrapped
+    qpos = base.init_qpos.copy()
+    qpos[2], qpos[3:7] = 0.5, [0.0, 1.0, 0.0, 0.0]  # turned over about x
+    base.set_state(qpos, np.zeros(base.model.nv))
+    penalties = [env.step(ZERO_ACTION)[4]["reward_low_torso"] for _ in range(40)]
+    assert base.data.xmat[1][8] < -0.95  # still upside down (torso z axis points down)
+    assert 0.25 < base.data.qpos[2] < 0.3 and penalties == [0.0] * 40

@@ -17,8 +17,10 @@ id                                              horizon  what
 ``airl_wrappers/PointMazeTest-v0``              100      maze, way round on the right
 ``airl_wrappers/PointMazeValidation-v0``        100      maze, gaps at both ends (selection)
 ``airl_wrappers/PointMazeValidationMiddle-v0``  100      maze, a gap right of the goal (selection)
-``airl_wrappers/Ant-v0``                        500      Gymnasium Ant-v5, AIRL reward settings
-``airl_wrappers/DisabledAnt-v0``                500      same, two legs shrunk and disabled
+``airl_wrappers/Ant-v0``                        500      the authors' CustomAnt-v0 (gear 30)
+``airl_wrappers/DisabledAnt-v0``                500      their DisabledAnt-v0: back legs crippled
+``airl_wrappers/AntGymnasium-v0``               500      earlier Ant-v0: on Ant-v5, gear 150
+``airl_wrappers/DisabledAntGymnasium-v0``       500      earlier DisabledAnt-v0 (gear 150 -> 5)
 ==============================================  =======  =========================================
 """
 
@@ -49,8 +51,20 @@ _SPECS: dict[str, tuple[str, int, dict[str, Any]]] = {
         100,
         {"variant": "validation-middle"},
     ),
-    "airl_wrappers/Ant-v0": ("airl_wrappers.envs.ant:AirlAntEnv", 500, {}),
-    "airl_wrappers/DisabledAnt-v0": ("airl_wrappers.envs.ant:DisabledAntEnv", 500, {}),
+    "airl_wrappers/Ant-v0": ("airl_wrappers.envs.ant:AuthorsAntEnv", 500, {}),
+    "airl_wrappers/DisabledAnt-v0": (
+        "airl_wrappers.envs.ant:AuthorsAntEnv",
+        500,
+        {"disabled": True},
+    ),
+    # The ids the two ants above had until they became the authors' ant: the shipped
+    # demonstrations and results of that time were made on these.
+    "airl_wrappers/AntGymnasium-v0": ("airl_wrappers.envs.ant_gymnasium:AirlAntEnv", 500, {}),
+    "airl_wrappers/DisabledAntGymnasium-v0": (
+        "airl_wrappers.envs.ant_gymnasium:DisabledAntEnv",
+        500,
+        {},
+    ),
 }
 
 ENV_IDS: tuple[str, ...] = tuple(_SPECS)

@@ -1,14 +1,18 @@
-"""Ant and disabled ant for the AIRL transfer experiment (Fu et al., 2018, Sec. 7.2).
+"""The ant and disabled ant of the AIRL transfer experiment (Fu et al., 2018, Sec. 7.2), as the
+paper's authors built them.
 
-Both are Gymnasium's ``Ant-v5`` with a reward of forward velocity minus control and contact
-costs (no healthy bonus), no early termination, and an observation without contact forces.
-``DisabledAntEnv`` compiles an edited copy of Gymnasium's installed ``ant.xml`` in which two
-legs have half-length thigh and ankle capsules and 1/30 of the motor gear.
+``airl_wrappers/Ant-v0`` and ``airl_wrappers/DisabledAnt-v0`` follow ``CustomAntEnv`` of
+justinjfu/inverse_rl (``inverse_rl/envs/ant_env.py``), which ``inverse_rl/envs/__init__.py``
+registers as ``CustomAnt-v0`` and ``DisabledAnt-v0`` with ``gear=30`` (lines 23-26). They run on
+Gymnasium's ``Ant-v5`` machinery: the model is Gymnasium's installed ``ant.xml`` (the same
+body, joints, timestep 0.01, RK4 and ``frame_skip`` 5 as the authors' ``ant_env()``), edited by
+``authors_ant_xml`` where the authors' model differs. Line numbers below are ``ant_env.py`` at
+commit 9609933: ``ant_env()`` 7-89, ``angry_ant_crippled()`` 92-191, ``_step`` 211-232,
+``_get_obs`` 234-239, ``reset_model`` 241-246. The 500-step horizon is ``max_path_length=500``
+in ``scripts/ant_data_collect.py``, ``ant_irl.py`` and ``ant_transfer_disabled.py``.
 
-The disabled pair is the two legs on the -y side of the torso (Gymnasium names them
-``back_leg`` and ``right_back_leg``; joints ``hip_3``/``ankle_3`` and ``hip_4``/``ankle_4``).
-These are the legs the original code crippled: its ant had eyes on the -y side, which is why
-the paper calls them the "front" legs. Forward is +x for both ants.
+The earlier variant of these ids (gear 150, Ant-v5's costs, no contact forces) is
+``airl_wrappers/AntGymnasium-v0`` in ``ant_gymnasium.py``.
 """
 
 from __future__ import annotations
@@ -18,90 +22,211 @@ from pathlib import Path
 from typing import Any
 
 import mujoco
+import numpy as np
 from gymnasium import utils
 from gymnasium.envs.mujoco.ant_v5 import AntEnv
+from gymnasium.spaces import Box
+from numpy.typing import NDArray
 
 HORIZON = 500
-# Leg body names in Gymnasium's ant.xml, and the actuated joints on those legs.
+# The registered gear=30 on all eight motors (lines 81-88); ant_env()'s own default is 150.
+GEAR = 30.0
+# angry_ant_crippled(): the crippled legs' four motors have gear=1 whatever ``gear`` is (187-190).
+DISABLED_GEAR = 1.0
+# The default geom friction [1.5, 0.5, 0.5] (line 21); Gymnasium's ant.xml has 1 0.5 0.5. The
+# floor inherits it too, so every contact of the authors' ant has sliding friction 1.5.
+FRICTION = "1.5 0.5 0.5"
+# _step (216-222): ctrl_cost = .01 * sum(a**2), contact_cost = 0.5 * 1e-3 * sum(clip(cfrc_ext,
+# -1, 1)**2), and flipped_rew = -1 unless state_vector()[2] >= 0.2 after the step. The torso is
+# a sphere of radius 0.25, so only sinking 5 cm into the floor gets it below 0.2: an upside-down
+# ant rests at z = 0.27 and is not charged. The penalty is kept as written, inert as it is.
+CTRL_COST_WEIGHT = 0.01
+CONTACT_COST_WEIGHT = 0.5e-3
+CONTACT_FORCE_RANGE = (-1.0, 1.0)
+LOW_TORSO_Z = 0.2
+LOW_TORSO_PENALTY = -1.0
+# reset_model (243-244): qpos + U(-0.1, 0.1), qvel + 0.1 * N(0, 1); Ant-v5 resets the same way.
+RESET_NOISE_SCALE = 0.1
+
+# Gymnasium's names for the legs ``angry_ant_crippled`` calls back_left_leg (at -x, -y) and
+# back_right_leg (at +x, -y), and their joints (153-180). They are on the side the eyes face,
+# which is why the paper calls them the front legs; forward (the reward's +x) is neither.
 DISABLED_LEGS = ("back_leg", "right_back_leg")
 DISABLED_JOINTS = ("hip_3", "ankle_3", "hip_4", "ankle_4")
-LENGTH_SCALE = 0.5
-GEAR_SCALE = 1.0 / 30.0
-_DISABLED_RGBA = "0.8 0.3 0.3 1"
+# angry_ant_crippled (154-155): thigh_length = 0.1 (was 0.2), ankle_length = 0.2 (was 0.4), per
+# axis of the capsules' diagonal fromto; the ankle body moves to the thigh's new end (165, 177).
+THIGH_LENGTH, ANKLE_LENGTH = 0.2, 0.4
+DISABLED_THIGH_LENGTH, DISABLED_ANKLE_LENGTH = 0.1, 0.2
+DISABLED_RGBA = "0.8 0.3 0.3 1"  # angry_ant_crippled's dark_red
+# angry_ant_crippled lists its motors in this order (183-190), unlike ant_env() (hip_4, ankle_4,
+# hip_1, ..., ankle_3, Gymnasium's order too), so action i moved another joint on the authors'
+# disabled ant: a transferred policy or state-action reward met permuted actions. Both ants
+# here keep one order, so that they compare alike, unless ``authors_motor_order=True``.
+AUTHORS_DISABLED_MOTOR_ORDER = (
+    *("hip_1", "ankle_1", "hip_2", "ankle_2"),
+    *("hip_3", "ankle_3", "hip_4", "ankle_4"),
+)
+# ant_env(eyes=True) (31-42; angry_ant_crippled 120-130): two eyes, pupils and brows on the
+# torso, facing -y. They add about 1% to the mass and can touch the floor: body, not decoration.
+# (name, from, to, radius, rgba) for the eye at x > 0; the other is its mirror image in x.
+_EYE_X, _EYE_Y, _EYE_Z = 0.07, -0.21, 0.1
+_EYE_PARTS = (
+    ("eye", (_EYE_X, 0, _EYE_Z), (_EYE_X, _EYE_Y, _EYE_Z), 0.03, "1 1 1 1"),
+    ("pupil", (_EYE_X, 0, _EYE_Z), (_EYE_X, _EYE_Y - 0.02, _EYE_Z), 0.02, "0 0 0 1"),
+    ("brow", (_EYE_X - 0.03, _EYE_Y, _EYE_Z + 0.07), (_EYE_X + 0.03, _EYE_Y, _EYE_Z + 0.1), 0.02,
+     "0 0 0 1"),
+)  # fmt: skip
 
-ANT_DEFAULTS: dict[str, Any] = {
-    # No alive bonus: the true reward is forward velocity minus costs, as in the paper.
-    "healthy_reward": 0.0,
-    # A fixed 500-step horizon; a flipped ant simply keeps collecting (poor) reward.
-    "terminate_when_unhealthy": False,
-    # Contact forces depend on the body's shape and mass, which differ between the two ants,
-    # and are noisy; a state-only reward learned on them would not transfer.
-    "include_cfrc_ext_in_observation": False,
-    # x, y are left out (Gymnasium's default) so a state-only reward cannot key on where the
-    # ant is; forward velocity stays observable through qvel[0].
+PAPER_SETTINGS: dict[str, Any] = {
+    "ctrl_cost_weight": CTRL_COST_WEIGHT,
+    "contact_cost_weight": CONTACT_COST_WEIGHT,
+    "contact_force_range": CONTACT_FORCE_RANGE,
+    "reset_noise_scale": RESET_NOISE_SCALE,
+    "healthy_reward": 0.0,  # the source has no alive bonus...
+    "terminate_when_unhealthy": False,  # ...and ends an episode only at its time limit
+    "include_cfrc_ext_in_observation": True,
     "exclude_current_positions_from_observation": True,
 }
 
 
-def _scale(values: str, factor: float) -> str:
-    return " ".join(f"{float(v) * factor:.6g}" for v in values.split())
+def _numbers(values: tuple[float, ...]) -> str:
+    return " ".join(f"{v:.6g}" for v in values)
 
 
-def disabled_ant_xml(source: str) -> str:
-    """Edit the MJCF of Gymnasium's ant: shrink and weaken the legs in ``DISABLED_LEGS``.
+def scale_values(values: str, factor: float) -> str:
+    return _numbers(tuple(float(v) * factor for v in values.split()))
 
-    For each such leg the thigh capsule and the ankle capsule are halved (their ``fromto``
-    end points, and the position of the ankle body on the thigh). The short connector from
-    the torso to the hip is kept. The motors of ``DISABLED_JOINTS`` get 1/30 of their gear.
-    Raises ``ValueError`` if the source does not have the expected structure.
-    """
-    root = ET.fromstring(source)
-    for leg_name in DISABLED_LEGS:
-        leg = root.find(f".//body[@name='{leg_name}']")
-        thigh = leg.find("body") if leg is not None else None
-        ankle = thigh.find("body") if thigh is not None else None
-        if leg is None or thigh is None or ankle is None:
-            raise ValueError(f"ant XML has no leg {leg_name!r} with a thigh and an ankle body")
+
+def _leg(root: ET.Element, name: str) -> tuple[ET.Element, ET.Element, ET.Element]:
+    leg = root.find(f".//body[@name='{name}']")
+    thigh = leg.find("body") if leg is not None else None
+    ankle = thigh.find("body") if thigh is not None else None
+    if leg is None or thigh is None or ankle is None:
+        raise ValueError(f"ant XML has no leg {name!r} with a thigh and an ankle body")
+    return leg, thigh, ankle
+
+
+def shorten_legs(root: ET.Element, legs: tuple[str, ...], thigh: float, ankle: float) -> None:
+    """Scale the thigh capsule of each leg in ``legs`` (and the ankle body's position on it) by
+    ``thigh`` and its ankle capsule by ``ankle``, keep the torso-to-hip connector, colour it red."""
+    for name in legs:
+        leg, thigh_body, ankle_body = _leg(root, name)
         for geom in leg.iter("geom"):
-            geom.set("rgba", _DISABLED_RGBA)
-        for body in (thigh, ankle):
+            geom.set("rgba", DISABLED_RGBA)
+        for body, factor in ((thigh_body, thigh), (ankle_body, ankle)):
             capsule = body.find("geom")
             if capsule is None or "fromto" not in capsule.attrib:
-                raise ValueError(f"leg {leg_name!r}: expected a capsule given by fromto")
-            capsule.set("fromto", _scale(capsule.attrib["fromto"], LENGTH_SCALE))
-        ankle.set("pos", _scale(ankle.attrib.get("pos", "0 0 0"), LENGTH_SCALE))
-    found: set[str] = set()
-    for motor in root.iter("motor"):
-        joint = motor.get("joint", "")
-        if joint in DISABLED_JOINTS:
-            motor.set("gear", _scale(motor.get("gear", "1"), GEAR_SCALE))
-            found.add(joint)
-    if found != set(DISABLED_JOINTS):
-        raise ValueError(f"ant XML lacks motors for {sorted(set(DISABLED_JOINTS) - found)}")
-    root.set("model", "disabled_ant")
+                raise ValueError(f"leg {name!r}: expected a capsule given by fromto")
+            capsule.set("fromto", scale_values(capsule.attrib["fromto"], factor))
+        ankle_body.set("pos", scale_values(ankle_body.attrib.get("pos", "0 0 0"), thigh))
+
+
+def authors_ant_xml(source: str, disabled: bool = False, authors_motor_order: bool = False) -> str:
+    """Edit Gymnasium's ``ant.xml`` into the authors' ``ant_env(gear=30)`` or, with ``disabled``,
+    ``angry_ant_crippled(gear=30)``: gear, friction and eyes as above; on the disabled ant the
+    legs in ``DISABLED_LEGS`` shortened to ``DISABLED_*_LENGTH`` and their motors at gear 1.
+    ``authors_motor_order`` also reorders the disabled ant's motors as the authors' were.
+    Raises ``ValueError`` if the source does not have the expected structure."""
+    root = ET.fromstring(source)
+    default_geom = root.find("default/geom")
+    torso = root.find(".//body[@name='torso']")
+    motors = {m.get("joint", ""): m for m in root.iter("motor")}
+    if default_geom is None or torso is None or not set(DISABLED_JOINTS) <= set(motors):
+        raise ValueError("ant XML lacks a default geom, a torso or the hip_3/4, ankle_3/4 motors")
+    default_geom.set("friction", FRICTION)
+    for side, sign in (("1", 1.0), ("2", -1.0)):
+        for part, start, end, radius, rgba in _EYE_PARTS:
+            points = (sign * start[0], *start[1:], sign * end[0], *end[1:])
+            ET.SubElement(torso, "geom", name=f"{part}_{side}", type="capsule",
+                          fromto=_numbers(points), size=f"{radius:g}", rgba=rgba)  # fmt: skip
+    for motor in motors.values():
+        motor.set("gear", f"{GEAR:g}")
+    if disabled:
+        thigh, ankle = DISABLED_THIGH_LENGTH / THIGH_LENGTH, DISABLED_ANKLE_LENGTH / ANKLE_LENGTH
+        shorten_legs(root, DISABLED_LEGS, thigh, ankle)
+        for joint in DISABLED_JOINTS:
+            motors[joint].set("gear", f"{DISABLED_GEAR:g}")
+        if authors_motor_order:
+            actuator = root.find("actuator")
+            assert actuator is not None  # it holds the motors found above
+            for motor in list(actuator):
+                actuator.remove(motor)
+            actuator.extend(motors[joint] for joint in AUTHORS_DISABLED_MOTOR_ORDER)
+        root.set("model", "disabled_ant")
     return ET.tostring(root, encoding="unicode")
 
 
-class AirlAntEnv(AntEnv):
-    """Gymnasium's ``Ant-v5`` with the AIRL settings in ``ANT_DEFAULTS`` (overridable)."""
+class AuthorsAntEnv(AntEnv):
+    """The authors' ``CustomAntEnv`` (``disabled=True``: the crippled ant) on Gymnasium's Ant-v5.
 
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(**{**ANT_DEFAULTS, **kwargs})
-        # AntEnv records its own positional arguments for pickling; record ours instead so
-        # that unpickling calls this constructor with what it was given.
-        utils.EzPickle.__init__(self, **kwargs)
-
-
-class DisabledAntEnv(AirlAntEnv):
-    """Ant with two legs shrunk and nearly unpowered (see ``disabled_ant_xml``).
-
-    ``xml_file`` (default: Gymnasium's ``ant.xml``) is the model that gets edited, so the two
-    ants differ only by the edit even if Gymnasium's model changes.
+    Reward per step: ``qvel[0]`` before the step (the source reads it before simulating) −
+    0.01‖a‖² − 0.5·10⁻³‖clip(cfrc_ext, −1, 1)‖², and −1 while the torso's z after the step is
+    not ≥ 0.2. ``info`` has each part (``reward_low_torso`` is the source's ``reward_flipped``).
+    Observation: ``qpos[2:]``, ``qvel`` and the clipped ``cfrc_ext`` of all 14 bodies, the
+    world body's always-zero row included as in the source: 13 + 14 + 84 = 111 numbers.
+    ``authors_motor_order=True`` gives the disabled ant the authors' motor order (see
+    ``AUTHORS_DISABLED_MOTOR_ORDER``). Any ``Ant-v5`` keyword overrides ``PAPER_SETTINGS``.
     """
 
+    def __init__(
+        self, disabled: bool = False, authors_motor_order: bool = False, **kwargs: Any
+    ) -> None:
+        self.disabled, self.authors_motor_order = disabled, authors_motor_order
+        super().__init__(**{**PAPER_SETTINGS, **kwargs})
+        # AntEnv records its own positional arguments for pickling; record ours instead.
+        utils.EzPickle.__init__(
+            self, disabled=disabled, authors_motor_order=authors_motor_order, **kwargs
+        )
+        sizes = {
+            "skipped_qpos": 2 * self._exclude_current_positions_from_observation,
+            "qpos": self.data.qpos.size - 2 * self._exclude_current_positions_from_observation,
+            "qvel": self.data.qvel.size,
+            "cfrc_ext": self.data.cfrc_ext.size * self._include_cfrc_ext_in_observation,
+        }
+        self.observation_structure = sizes
+        n_obs = sizes["qpos"] + sizes["qvel"] + sizes["cfrc_ext"]
+        self.observation_space = Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float64)
+
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
-        xml = disabled_ant_xml(Path(self.fullpath).read_text(encoding="utf-8"))
-        model = mujoco.MjModel.from_xml_string(xml)
+        source = Path(self.fullpath).read_text(encoding="utf-8")
+        model = mujoco.MjModel.from_xml_string(
+            authors_ant_xml(source, self.disabled, self.authors_motor_order)
+        )
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
         return model, mujoco.MjData(model)
+
+    def step(
+        self, action: NDArray[np.float32]
+    ) -> tuple[NDArray[np.float64], np.float64, bool, bool, dict[str, np.float64]]:
+        # Read before simulating, as the source does: a step is paid the speed it starts with.
+        x_velocity = np.float64(self.data.qvel[0])
+        self.do_simulation(action, self.frame_skip)
+        # "not >=" as in the source, so a NaN height counts as low too.
+        low = not (self.data.qpos[2] >= LOW_TORSO_Z)
+        parts = {
+            "reward_forward": self._forward_reward_weight * x_velocity,
+            "reward_ctrl": -self.control_cost(action),
+            "reward_contact": -self.contact_cost,
+            "reward_low_torso": LOW_TORSO_PENALTY if low else 0.0,
+            "reward_survive": self.healthy_reward,
+        }
+        info = {"x_position": self.data.qpos[0], "y_position": self.data.qpos[1]}
+        info = {k: np.float64(v) for k, v in {**info, "x_velocity": x_velocity, **parts}.items()}
+        terminated = bool(self._terminate_when_unhealthy and not self.is_healthy)
+        if self.render_mode == "human":
+            self.render()
+        return self._get_obs(), np.float64(sum(parts.values())), terminated, False, info
+
+    def control_cost(self, action: NDArray[np.float32]) -> float:
+        # In float64, as the source's actions were; a float32 sum is off in the 7th digit.
+        return self._ctrl_cost_weight * float(np.sum(np.square(np.asarray(action, np.float64))))
+
+    def _get_obs(self) -> NDArray[np.float64]:
+        position = self.data.qpos.flatten()
+        if self._exclude_current_positions_from_observation:
+            position = position[2:]
+        parts = [position, self.data.qvel.flatten()]
+        if self._include_cfrc_ext_in_observation:
+            parts.append(self.contact_forces.flatten())
+        return np.concatenate(parts)

@@ -101,6 +101,7 @@ if __name__ == "__main__":
     draw_maze("airl_wrappers/PointMazeTrain-v0", "train", "left", "right")
     draw_maze("airl_wrappers/PointMazeTest-v0", "test", "right", "left")
     if "--no-render" not in sys.argv:
-        render_ant("airl_wrappers/Ant-v0", "ant.png", "airl_wrappers/Ant-v0 (training)")
+        render_ant("airl_wrappers/Ant-v0", "ant.png",
+                   "airl_wrappers/Ant-v0 (training; the authors' ant, eyes on the -y side)")
         render_ant("airl_wrappers/DisabledAnt-v0", "disabled_ant.png",
-                   "airl_wrappers/DisabledAnt-v0 (test): red legs shrunk, gear 150 -> 5")
+                   "airl_wrappers/DisabledAnt-v0 (test): red legs shrunk, gear 30 -> 1")
