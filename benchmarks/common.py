@@ -25,8 +25,10 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from sb3_contrib import TRPO
+from stable_baselines3 import A2C, PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 from torch import nn
 from tqdm.auto import tqdm
@@ -53,6 +55,8 @@ MUJOCO_TRPO: dict[str, Any] = {
     "policy_kwargs": POLICY_KWARGS,
 }
 CURVE_HEADER = "steps,return,episodes\n"
+# The learners a phase can use: the on-policy algorithms AIRLCallback works with.
+LEARNERS: dict[str, type[OnPolicyAlgorithm]] = {"trpo": TRPO, "ppo": PPO, "a2c": A2C}
 
 
 def hidden_sizes(text: str) -> tuple[int, ...]:
@@ -79,6 +83,7 @@ def add_common_flags(parser: argparse.ArgumentParser) -> None:
     add("--disc-grad-penalty", type=float, help="λ of the gradient penalty on the logit")
     add("--replay-current-share", type=float, help="share of each batch from the newest rollout")
     add("--log-pi", choices=("clipped", "sampled"), help="log π of the executed or sampled action")
+    add("--absorbing-weight", choices=("episode", "horizon"), help="weight of absorbing rows")
     add("--n-steps", type=positive_int, help="TRPO steps per env per update (batch / envs)")
     add("--eval-episodes", type=positive_int, default=20, help="episodes per final score")
     add("--checkpoints", type=positive_int, default=10, help="checkpoints per training phase")
@@ -98,6 +103,7 @@ AIRL_FLAGS = (
     "disc_grad_penalty",
     "replay_current_share",
     "log_pi",
+    "absorbing_weight",
 )
 
 
@@ -141,7 +147,8 @@ def write_json(path: Path, data: Any) -> Path:
 # --- one training phase, resumable ------------------------------------------------------------
 @dataclass
 class Phase:
-    """One TRPO run: on ``env_id``'s true reward, with AIRL, or on a learned reward file."""
+    """One learner's run (TRPO unless ``algo`` says otherwise): on ``env_id``'s true reward,
+    with AIRL, or on a learned reward file. ``trpo`` holds the learner's keyword arguments."""
 
     env_id: str
     steps: int
@@ -154,13 +161,14 @@ class Phase:
     checkpoints: int = 10
     progress: bool = True
     callbacks: list[BaseCallback] = field(default_factory=list)  # extra, e.g. a test's
+    algo: str = "trpo"  # a key of LEARNERS
 
 
 @dataclass
 class Trained:
     """A trained model acting on raw observations (it applies its own normalisation)."""
 
-    model: TRPO
+    model: OnPolicyAlgorithm
     vec_normalize: VecNormalize | None
 
     def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, Any]:
@@ -250,7 +258,8 @@ def train_phase(directory: Path, phase: Phase, seed: int) -> Trained:
     """Train, resume, or (when finished) just load one phase; returns the trained policy."""
     directory.mkdir(parents=True, exist_ok=True)
     saved = directory / "model.zip"
-    model = TRPO.load(saved, device="cpu") if saved.is_file() else None
+    learner = LEARNERS[phase.algo]
+    model = learner.load(saved, device="cpu") if saved.is_file() else None
     done = 0 if model is None else model.num_timesteps
     wrapper: Any = LearnedRewardWrapper if phase.reward is not None else None
     env: VecEnv = make_vec_env(
@@ -268,7 +277,7 @@ def train_phase(directory: Path, phase: Phase, seed: int) -> Trained:
                 rms.mean, rms.var, rms.count = stats["mean"], stats["var"], float(stats["count"])
     airl = AIRLCallback(**phase.airl) if phase.airl is not None else None
     if model is None:
-        model = TRPO("MlpPolicy", env, seed=seed, device="cpu", **phase.trpo)
+        model = learner("MlpPolicy", env, seed=seed, device="cpu", **phase.trpo)
     else:
         model.set_env(env)
         model.set_random_seed(seed + done)

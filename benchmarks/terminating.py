@@ -1,0 +1,112 @@
+"""Absorbing states on envs whose episodes truly terminate: AIRL with and without them.
+
+    python -m benchmarks.terminating --env CartPole-v1 --seeds 3
+
+Per env, the learner is the one its shipped expert was trained with (`benchmarks.train_experts`:
+algorithm, hyper-parameters, number of envs, observation normalisation), so AIRL gets settings
+known to solve the task on its true reward. Per seed and method:
+
+- ``absorbing``: ``AIRLCallback(demos, seed=seed)``, every package default (absorbing states
+  on);
+- ``no_absorbing``: the same with ``absorbing=False``, for contrast;
+
+each trains that learner for ``--steps``, and a fresh one (another seed) is then trained for
+``--steps`` on ``LearnedRewardWrapper(env, reward)``. Both policies are scored by true return
+(deterministic actions), expert-normalised against the manifest's demonstration and random
+returns. Writes ``OUT/terminating_<env>.json``; resumable like the other benchmarks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+import torch
+
+from airl_wrappers.data import demos_path, manifest
+from benchmarks.common import (
+    Phase,
+    Record,
+    add_common_flags,
+    no_demos_message,
+    optional_airl_kwargs,
+    positive_int,
+    train_phase,
+    true_return,
+)
+from benchmarks.grid import Grid, report, summarize
+from benchmarks.train_experts import EXPERTS
+
+METHODS: dict[str, dict[str, Any]] = {"absorbing": {}, "no_absorbing": {"absorbing": False}}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.terminating", description=__doc__)
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.add_argument("--env", default="CartPole-v1", choices=sorted(EXPERTS))
+    parser.add_argument("--seeds", type=positive_int, default=3)
+    parser.add_argument("--first-seed", type=int, default=0, help="seeds FIRST..FIRST+N-1")
+    parser.add_argument("--steps", type=positive_int, help="each phase (default: the expert's)")
+    parser.add_argument("--methods", nargs="+", choices=sorted(METHODS), default=list(METHODS))
+    add_common_flags(parser)
+    args = parser.parse_args(argv)
+    try:
+        demos, ref = demos_path(args.env), manifest()[args.env]
+    except FileNotFoundError as err:
+        parser.error(no_demos_message(err, args.env))
+    torch.set_num_threads(args.threads)
+    expert = EXPERTS[args.env]
+    steps = args.steps or expert.steps
+    overrides = optional_airl_kwargs(args)
+    for name in ("policy_reward", "entropy_weight", "g_hidden"):
+        if getattr(args, name) is not None:
+            overrides[name] = getattr(args, name)
+    settings = {"env": args.env, "steps": steps, "eval_episodes": args.eval_episodes}
+    settings |= {"learner": expert.algo, "learner_kwargs": repr(expert.hyperparams)}
+    settings |= {"overrides": overrides} if overrides else {}
+    settings |= {"first_seed": args.first_seed} if args.first_seed else {}
+    name = f"terminating_{args.env.replace('/', '__')}"
+    grid = Grid(args.workdir, name, settings)
+    common: dict[str, Any] = {"n_envs": expert.n_envs, "trpo": expert.hyperparams}
+    common |= {"algo": expert.algo, "normalize": expert.normalize}
+    common |= {"checkpoints": args.checkpoints, "progress": not args.no_progress}
+
+    def runner(method: str) -> Any:
+        def run(index: int) -> Record:
+            seed = args.first_seed + index
+            root = grid.workdir / method / f"seed{seed}"
+            kwargs = {"demonstrations": str(demos), "seed": seed} | METHODS[method] | overrides
+            reward = root / "reward.airl"
+            phase = Phase(args.env, steps, airl=kwargs, reward_out=reward, **common)
+            policy = train_phase(root / "irl", phase, seed)
+            mean, std = true_return(policy, args.env, args.eval_episodes, seed)
+            reopt = train_phase(
+                root / "reopt", Phase(args.env, steps, reward=reward, **common), seed + 1
+            )
+            reopt_mean, reopt_std = true_return(reopt, args.env, args.eval_episodes, seed)
+            return {"return": mean, "return_std": std, "steps": steps, "seed": seed} | {
+                "reopt_return": reopt_mean,
+                "reopt_return_std": reopt_std,
+            }
+
+        return run
+
+    done = grid.run({method: runner(method) for method in args.methods}, args.seeds)
+    if done is None:
+        return 0
+    records: dict[str, list[Record]] = {}
+    for method in args.methods:
+        records[method] = done[method]
+        records[f"{method}_reopt"] = [row | {"return": row["reopt_return"]} for row in done[method]]
+    low, high = float(ref["random_return_mean"]), float(ref["demo_return_mean"])
+    summary = summarize(records, low, high)
+    command = "python -m benchmarks.terminating " + " ".join(sys.argv[1:] if argv is None else argv)
+    pairs = [(method, phase) for method in args.methods for phase in ("irl", "reopt")]
+    panels = [(f"absorbing states on {args.env}", pairs, {"expert": high})]
+    report(grid, summary, args.out, command, panels, args.seeds, args.first_seed)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
