@@ -13,6 +13,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 
 import airl_wrappers.data
@@ -22,7 +23,7 @@ from airl_wrappers.data import demos_path, manifest
 from airl_wrappers.envs import point_maze
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
-from benchmarks import imitation, maze_figure, tables, train_experts, transfer
+from benchmarks import imitation, maze_figure, tables, terminating, train_experts, transfer
 from benchmarks.common import Phase, read_curve, train_phase
 from benchmarks.grid import Grid
 from benchmarks.maze_metrics import arena, reward_metrics
@@ -418,3 +419,37 @@ def test_discriminator_flags_reach_the_runs(
     reward = maze_sweep.reward_file(tmp_path, "raw-r25", 1)
     assert reward == tmp_path / "raw" / "seed1" / "reward-round00025.airl"
     assert maze_sweep.reward_file(tmp_path, "raw", 0) == tmp_path / "raw" / "seed0" / "reward.airl"
+
+
+@pytest.mark.slow
+def test_terminating_smoke_learns_r_abs_only_with_absorbing_states(
+    tmp_path: Path, capsys: Any
+) -> None:
+    argv = ["--env", "CartPole-v1", "--steps", "1024"]
+    first, second = run_twice(terminating.main, argv, tmp_path, capsys)
+    methods = set(terminating.METHODS)
+    summary = check_outputs(
+        tmp_path / "out", "terminating_CartPole-v1", methods | {f"{m}_reopt" for m in methods}
+    )
+    ref = manifest()["CartPole-v1"]
+    low, high = ref["random_return_mean"], ref["demo_return_mean"]
+    for row in summary.values():
+        assert row["normalized"] == pytest.approx((row["mean"] - low) / (high - low))
+    work = tmp_path / "work"
+    with_abs = load_reward(work / "absorbing" / "seed0" / "reward.airl")
+    without = load_reward(work / "no_absorbing" / "seed0" / "reward.airl")
+    # a random CartPole policy falls within 1024 steps and the expert never does: ending is
+    # policy-like, so r_abs falls below 0; without absorbing states there is none
+    assert with_abs.absorbing_value < 0 and without.absorbing_value == 0.0
+    assert PPO.load(work / "absorbing" / "seed0" / "reopt" / "model.zip").n_steps == 32
+    assert all(f"skipping {m}/seed0: finished" in second for m in methods)
+    assert "skipping" not in first
+
+
+def test_terminating_without_demonstrations_names_the_command(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        terminating.main(["--env", "Hopper-v5"])
+    assert exit_info.value.code == 2
+    assert "python -m benchmarks.train_experts --env Hopper-v5" in capsys.readouterr().err
