@@ -23,7 +23,15 @@ from airl_wrappers.data import demos_path, manifest
 from airl_wrappers.envs import point_maze
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
-from benchmarks import imitation, maze_figure, tables, terminating, train_experts, transfer
+from benchmarks import (
+    absorbing_probe,
+    imitation,
+    maze_figure,
+    tables,
+    terminating,
+    train_experts,
+    transfer,
+)
 from benchmarks.common import Phase, read_curve, train_phase
 from benchmarks.grid import Grid
 from benchmarks.maze_metrics import arena, reward_metrics
@@ -453,3 +461,20 @@ def test_terminating_without_demonstrations_names_the_command(
         terminating.main(["--env", "Hopper-v5"])
     assert exit_info.value.code == 2
     assert "python -m benchmarks.train_experts --env Hopper-v5" in capsys.readouterr().err
+
+
+def test_absorbing_probe_sets_r_abs_and_refuses_rewards_without_one(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    env = gym.make("CartPole-v1")
+    spaces_ = (env.observation_space, env.action_space)
+    plain = save_reward_file(tmp_path / "plain.airl", RewardNet(RewardNetConfig(4, 2)), *spaces_)
+    with pytest.raises(SystemExit) as exit_info:
+        absorbing_probe.main([str(plain), "--r-abs", "-3", "--workdir", str(tmp_path / "w")])
+    assert exit_info.value.code == 2 and "absorbing=False" in capsys.readouterr().err
+    net = RewardNet(RewardNetConfig(4, 2, gamma=0.98, absorbing=True))
+    source = save_reward_file(tmp_path / "abs.airl", net, *spaces_)
+    argv = [str(source), "--r-abs", "-3", "--steps", "256", "--workdir", str(tmp_path / "w")]
+    assert absorbing_probe.main(argv) == 0
+    assert load_reward(tmp_path / "w" / "reward.airl").absorbing_value == pytest.approx(-147.0)
+    assert "r_abs -3.0: re-optimised true return" in capsys.readouterr().out
