@@ -20,9 +20,10 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize, unwrap_vec_normalize
 
+from airl_wrappers.callback_rounds import DiscriminatorRounds, one_of
 from airl_wrappers.callback_state import CallbackState, snapshot_path
 from airl_wrappers.demonstrations import Demonstrations
-from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
+from airl_wrappers.discriminator import DiscriminatorTrainer
 from airl_wrappers.errors import (
     HORIZON_MESSAGE,
     UnsupportedAlgorithmError,
@@ -30,11 +31,9 @@ from airl_wrappers.errors import (
     require_finite,
 )
 from airl_wrappers.formats import load_demonstrations, resolve_time_limits
-from airl_wrappers.metrics import pearson
 from airl_wrappers.obs_scaling import ObsScaling, RunningMoments, check_obs_scaling, initial_scale
-from airl_wrappers.policy_log_prob import policy_log_prob, uses_clipped_log_pi
 from airl_wrappers.recorder import RolloutRecorder
-from airl_wrappers.replay import Rollout, RolloutReplay, draw, rollout_rows, with_absorbing_rows
+from airl_wrappers.replay import Rollout, RolloutReplay, rollout_rows, with_absorbing_rows
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
 from airl_wrappers.spaces import action_dim, check_supported, obs_dim
 
@@ -44,7 +43,7 @@ DIVERGED = (
 )
 
 
-class AIRLCallback(CallbackState, BaseCallback):
+class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
     """Learn an AIRL reward while an SB3 on-policy algorithm (TRPO, PPO, A2C) trains on it.
 
     The defaults were chosen on held-out point mazes and on Pendulum's selection seeds
@@ -168,15 +167,9 @@ class AIRLCallback(CallbackState, BaseCallback):
                 f"entropy_weight (α in f − α·log π) must be a finite number ≥ 0, got "
                 f"{entropy_weight}: a negative α rewards the policy for being certain"
             )
-        if log_pi not in ("clipped", "sampled"):
-            raise ValueError(f'log_pi must be "clipped" or "sampled", got {log_pi!r}')
-        self.log_pi = log_pi
-        if policy_reward not in ("f", "g"):
-            raise ValueError(f'policy_reward must be "f" or "g", got {policy_reward!r}')
-        self.policy_reward = policy_reward
-        if discriminator not in ("airl", "gail"):
-            raise ValueError(f'discriminator must be "airl" or "gail", got {discriminator!r}')
-        self.discriminator = discriminator
+        self.log_pi = one_of("log_pi", log_pi, ("clipped", "sampled"))
+        self.policy_reward = one_of("policy_reward", policy_reward, ("f", "g"))
+        self.discriminator = one_of("discriminator", discriminator, ("airl", "gail"))
         self.gamma = gamma
         self.g_hidden = tuple(g_hidden)
         self.h_hidden = tuple(h_hidden)
@@ -191,11 +184,7 @@ class AIRLCallback(CallbackState, BaseCallback):
             raise ValueError(f"replay_current_share must be in [0, 1], got {replay_current_share}")
         self.replay_current_share = replay_current_share
         self.absorbing = bool(absorbing)
-        if absorbing_weight not in ("episode", "horizon"):
-            raise ValueError(
-                f'absorbing_weight must be "episode" or "horizon", got {absorbing_weight!r}'
-            )
-        self.absorbing_weight = absorbing_weight
+        self.absorbing_weight = one_of("absorbing_weight", absorbing_weight, ("episode", "horizon"))
         self.seed = seed
         self.save_reward_path = save_reward_path
         if save_reward_every is not None and (save_reward_every < 1 or save_reward_path is None):
@@ -212,12 +201,6 @@ class AIRLCallback(CallbackState, BaseCallback):
         self.n_rounds = 0
         self._pending_state: dict[str, Any] | None = None
         self._warned_horizon = False
-
-    @property
-    def algo(self) -> OnPolicyAlgorithm:
-        """The algorithm being trained (checked to be on-policy at set-up)."""
-        assert isinstance(self.model, OnPolicyAlgorithm)
-        return self.model
 
     # --- set-up -------------------------------------------------------------------------
     def _init_callback(self) -> None:
@@ -260,20 +243,6 @@ class AIRLCallback(CallbackState, BaseCallback):
         elif expert.terminated.any():
             self._warn_horizon()
         self._allocate()
-
-    def _absorbing_weights(self, lengths: Sequence[int]) -> np.ndarray | None:
-        """Per terminated episode of these lengths, the weight of its absorbing row."""
-        if self.absorbing_weight == "episode":
-            return None
-        assert self.reward_net is not None
-        gamma = self.reward_net.config.gamma
-        horizon = self.time_limit or round(1.0 / (1.0 - gamma))
-        return np.maximum(horizon - np.asarray(lengths, np.float32), 1.0)
-
-    @property
-    def uses_absorbing(self) -> bool:
-        """Whether the reward model has an absorbing state (a resumed run keeps its own)."""
-        return self.reward_net is not None and self.reward_net.config.absorbing
 
     def _new_config(self) -> RewardNetConfig:
         gamma = float(self.algo.gamma if self.gamma is None else self.gamma)
@@ -386,20 +355,6 @@ class AIRLCallback(CallbackState, BaseCallback):
         net.obs_mean.copy_(torch.as_tensor(self.obs_moments.mean, dtype=torch.float32))
         net.obs_std.copy_(torch.as_tensor(self.obs_moments.std, dtype=torch.float32))
 
-    def probe(self, rows: Rollout) -> dict[str, float]:
-        """What shows a reward overfitting as it happens, over the newest rollout: g's range
-        (max − min) and its Pearson r with the env's own reward (when the env has one)."""
-        if not isinstance(self.reward_net, RewardNet):
-            return {}
-        obs, acts = self._tensors(rows, ("obs", "g_acts"))
-        with torch.no_grad():
-            g = self.reward_net.g(obs, acts).cpu().numpy()
-        env_reward = self.recorder.env_rewards.reshape(-1)
-        out = {"g_range": float(g.max() - g.min())}
-        if np.ptp(env_reward) > 0 and np.ptp(g) > 0:
-            out["g_env_reward_corr"] = pearson(g, env_reward)
-        return out
-
     def relabel(self, rows: Rollout) -> np.ndarray:
         """Replace the buffer's rewards by f − α·log π (or g − α·log π), plus the absorbing
         state's γ·r_abs / (1 − γ) at true terminations, keep SB3's bootstrap at truncations,
@@ -431,52 +386,6 @@ class AIRLCallback(CallbackState, BaseCallback):
             last_values=self.locals["values"], dones=self.locals["dones"]
         )
         return reward
-
-    def _tensors(self, rows: Rollout, keys: Sequence[str]) -> list[torch.Tensor]:
-        return [torch.as_tensor(rows[k], device=self.device) for k in keys]
-
-    def _clipped_log_pi(self) -> bool:
-        return uses_clipped_log_pi(self.algo.policy, self.act_space, self.log_pi)
-
-    def _log_pi(self, rows: Rollout) -> torch.Tensor:
-        """log π(a|s) under the current policy, for expert or replayed rows (``log_pi``)."""
-        policy, clipped = self.algo.policy, self._clipped_log_pi()
-        return policy_log_prob(
-            policy, rows, self.obs_space, self.act_space, self.vec_normalize, clipped
-        )
-
-    def n_disc_updates(self) -> int:
-        """Discriminator steps per rollout: ``disc_updates``, or from ``disc_sample_ratio``."""
-        if self.disc_updates is not None:
-            return self.disc_updates
-        rollout = self.algo.n_steps * self.algo.n_envs
-        return max(1, round(self.disc_sample_ratio * rollout / self.disc_batch_size))
-
-    def _batch(self, rows: Rollout) -> Batch:
-        obs, acts, next_obs, terminated, absorbing = self._tensors(
-            rows, ("obs", "g_acts", "next_obs", "terminated", "absorbing")
-        )
-        return Batch(obs, acts, next_obs, terminated, self._log_pi(rows), absorbing)
-
-    def train_discriminator(self) -> dict[str, float]:
-        """``disc_updates`` steps on expert vs replayed policy samples; mean metrics.
-
-        The policy does not change during these steps, so log π of every sampled row is
-        computed in one pass up front: the same numbers as per step, at a fraction of the cost.
-        """
-        assert self.trainer is not None
-        n, size = self.n_disc_updates(), self.disc_batch_size
-        idx = draw(len(self.expert["obs"]), n * size, self.generator, self.expert["weight"])
-        expert = self._batch({k: v[idx] for k, v in self.expert.items()})
-        policy = self._batch(
-            self.replay.sample(n * size, self.generator, self.replay_current_share)
-        )
-        totals: dict[str, float] = {}
-        for i in range(n):
-            rows = slice(i * size, (i + 1) * size)
-            for key, value in self.trainer.step(expert.rows(rows), policy.rows(rows)).items():
-                totals[key] = totals.get(key, 0.0) + value / n
-        return totals
 
     def _on_training_end(self) -> None:
         if self.save_reward_path is not None:

@@ -1,0 +1,135 @@
+"""The discriminator's side of an AIRL round: rows as batches with the current log π, the
+updates on expert vs replayed rows, the absorbing rows' weights, and the probes that show a
+reward overfitting. A mixin of ``AIRLCallback``, which owns the attributes it reads.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, TypeVar
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+from stable_baselines3.common.vec_env import VecNormalize
+
+from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
+from airl_wrappers.metrics import pearson
+from airl_wrappers.policy_log_prob import policy_log_prob, uses_clipped_log_pi
+from airl_wrappers.recorder import RolloutRecorder
+from airl_wrappers.replay import Rollout, RolloutReplay, draw
+from airl_wrappers.reward_net import GAILNet, RewardNet
+
+Choice = TypeVar("Choice", bound=str)
+
+
+def one_of(name: str, value: Choice, choices: Sequence[str]) -> Choice:
+    """``value``, or a ValueError naming the option and its choices."""
+    if value not in choices:
+        spelled = " or ".join(f'"{c}"' for c in choices)
+        raise ValueError(f"{name} must be {spelled}, got {value!r}")
+    return value
+
+
+class DiscriminatorRounds:
+    """Discriminator training and probes over ``expert`` rows and the ``replay``."""
+
+    reward_net: RewardNet | GAILNet | None
+    trainer: DiscriminatorTrainer | None
+    replay: RolloutReplay
+    generator: torch.Generator
+    expert: Rollout
+    recorder: RolloutRecorder
+    device: torch.device
+    obs_space: spaces.Space[Any]
+    act_space: spaces.Space[Any]
+    vec_normalize: VecNormalize | None
+    log_pi: str
+    disc_updates: int | None
+    disc_sample_ratio: float
+    disc_batch_size: int
+    replay_current_share: float | None
+    absorbing_weight: str
+    time_limit: int | None
+    model: Any
+
+    @property
+    def algo(self) -> OnPolicyAlgorithm:
+        """The algorithm being trained (checked to be on-policy at set-up)."""
+        assert isinstance(self.model, OnPolicyAlgorithm)
+        return self.model
+
+    @property
+    def uses_absorbing(self) -> bool:
+        """Whether the reward model has an absorbing state (a resumed run keeps its own)."""
+        return self.reward_net is not None and self.reward_net.config.absorbing
+
+    def _absorbing_weights(self, lengths: Sequence[int]) -> np.ndarray | None:
+        """Per terminated episode of these lengths, the weight of its absorbing row."""
+        if self.absorbing_weight == "episode":
+            return None
+        assert self.reward_net is not None
+        gamma = self.reward_net.config.gamma
+        horizon = self.time_limit or round(1.0 / (1.0 - gamma))
+        return np.maximum(horizon - np.asarray(lengths, np.float32), 1.0)
+
+    def _tensors(self, rows: Rollout, keys: Sequence[str]) -> list[torch.Tensor]:
+        return [torch.as_tensor(rows[k], device=self.device) for k in keys]
+
+    def _clipped_log_pi(self) -> bool:
+        return uses_clipped_log_pi(self.algo.policy, self.act_space, self.log_pi)
+
+    def _log_pi(self, rows: Rollout) -> torch.Tensor:
+        """log π(a|s) under the current policy, for expert or replayed rows (``log_pi``)."""
+        policy, clipped = self.algo.policy, self._clipped_log_pi()
+        return policy_log_prob(
+            policy, rows, self.obs_space, self.act_space, self.vec_normalize, clipped
+        )
+
+    def n_disc_updates(self) -> int:
+        """Discriminator steps per rollout: ``disc_updates``, or from ``disc_sample_ratio``."""
+        if self.disc_updates is not None:
+            return self.disc_updates
+        rollout = self.algo.n_steps * self.algo.n_envs
+        return max(1, round(self.disc_sample_ratio * rollout / self.disc_batch_size))
+
+    def _batch(self, rows: Rollout) -> Batch:
+        obs, acts, next_obs, terminated, absorbing = self._tensors(
+            rows, ("obs", "g_acts", "next_obs", "terminated", "absorbing")
+        )
+        return Batch(obs, acts, next_obs, terminated, self._log_pi(rows), absorbing)
+
+    def train_discriminator(self) -> dict[str, float]:
+        """``disc_updates`` steps on expert vs replayed policy samples; mean metrics.
+
+        The policy does not change during these steps, so log π of every sampled row is
+        computed in one pass up front: the same numbers as per step, at a fraction of the cost.
+        """
+        assert self.trainer is not None
+        n, size = self.n_disc_updates(), self.disc_batch_size
+        idx = draw(len(self.expert["obs"]), n * size, self.generator, self.expert["weight"])
+        expert = self._batch({k: v[idx] for k, v in self.expert.items()})
+        policy = self._batch(
+            self.replay.sample(n * size, self.generator, self.replay_current_share)
+        )
+        totals: dict[str, float] = {}
+        for i in range(n):
+            rows = slice(i * size, (i + 1) * size)
+            for key, value in self.trainer.step(expert.rows(rows), policy.rows(rows)).items():
+                totals[key] = totals.get(key, 0.0) + value / n
+        return totals
+
+    def probe(self, rows: Rollout) -> dict[str, float]:
+        """What shows a reward overfitting as it happens, over the newest rollout: g's range
+        (max − min) and its Pearson r with the env's own reward (when the env has one)."""
+        if not isinstance(self.reward_net, RewardNet):
+            return {}
+        obs, acts = self._tensors(rows, ("obs", "g_acts"))
+        with torch.no_grad():
+            g = self.reward_net.g(obs, acts).cpu().numpy()
+        env_reward = self.recorder.env_rewards.reshape(-1)
+        out = {"g_range": float(g.max() - g.min())}
+        if np.ptp(env_reward) > 0 and np.ptp(g) > 0:
+            out["g_env_reward_corr"] = pearson(g, env_reward)
+        return out
