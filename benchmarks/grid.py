@@ -226,6 +226,9 @@ def plot_curves(rows: Sequence[Sequence[Any]], path: Path, panels: Sequence[Pane
     colour = {name: f"C{i}" for i, name in enumerate(dict.fromkeys(names))}
     fig, axes = plt.subplots(1, len(panels), figsize=(5.5 * len(panels), 4), squeeze=False)
     for ax, (title, series, levels) in zip(axes[0], panels, strict=True):
+        phases: dict[str, list[str]] = {}
+        for method, phase in series:
+            phases.setdefault(method, []).append(phase)
         for method, phase in series:
             runs: dict[int, list[tuple[int, float]]] = {}
             for m, seed, p, steps, ret, _ in rows:
@@ -237,8 +240,19 @@ def plot_curves(rows: Sequence[Sequence[Any]], path: Path, panels: Sequence[Pane
                 ys = np.stack([np.interp(x, *np.array(run).T) for run in runs.values()])
                 mean, std = ys.mean(0), ys.std(0)
                 marker = "." if len(x) < 30 else None  # a short run is a few points
+                # A method shown in several phases (AIRL, then re-optimised): one line style
+                # per phase, and the phase in the label.
+                nth = phases[method].index(phase)
                 style = {"color": colour[method]}
-                ax.plot(x, mean, marker=marker, label=f"{method} ({len(runs)})", **style)
+                name = f"{method}, {phase}" if len(phases[method]) > 1 else method
+                ax.plot(
+                    x,
+                    mean,
+                    marker=marker,
+                    ls=("-", ":")[nth % 2],
+                    label=f"{name} ({len(runs)})",
+                    **style,
+                )
                 ax.fill_between(x, mean - std, mean + std, alpha=0.2, **style)
         for label, level in levels.items():
             ax.axhline(level, ls="--", lw=1, color=colour[label.split()[0]], label=label)
