@@ -463,6 +463,7 @@ def test_terminating_without_demonstrations_names_the_command(
     assert "python -m benchmarks.train_experts --env Hopper-v5" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_absorbing_probe_sets_r_abs_and_refuses_rewards_without_one(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
