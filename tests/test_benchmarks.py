@@ -457,10 +457,14 @@ def test_terminating_smoke_learns_r_abs_only_with_absorbing_states(
 def test_terminating_without_demonstrations_names_the_command(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
+    # the authors' ant has an expert entry but no shipped demonstrations yet
+    assert "airl_wrappers/Ant-v0" in train_experts.EXPERTS
+    with pytest.raises(FileNotFoundError):
+        demos_path("airl_wrappers/Ant-v0")
     with pytest.raises(SystemExit) as exit_info:
-        terminating.main(["--env", "Hopper-v5"])
+        terminating.main(["--env", "airl_wrappers/Ant-v0"])
     assert exit_info.value.code == 2
-    assert "python -m benchmarks.train_experts --env Hopper-v5" in capsys.readouterr().err
+    assert "train_experts --env airl_wrappers/Ant-v0" in capsys.readouterr().err
 
 
 @pytest.mark.slow
