@@ -134,6 +134,11 @@ def main() -> None:
     for name in ("AIRL policy (TRPO + AIRLCallback)", "re-optimised on learned reward"):
         score = (rows[name][0] - low) / (high - low)
         print(f"  {name}: {score:.2f} of the way from random to the expert")
+    # The AIRL policy is a by-product: with α = 1 it stays a maximum-entropy policy, and the
+    # package's defaults were chosen for the saved reward (docs/results.md, "Package defaults").
+    print(
+        "  (the product is the saved reward; the AIRL policy need not imitate with these defaults)"
+    )
 
 
 if __name__ == "__main__":
