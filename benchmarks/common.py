@@ -118,6 +118,16 @@ def optional_airl_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     return {key: (None if v == "auto" else v) for key, v in given.items() if v is not None}
 
 
+def override_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """For scripts that run the package defaults: every AIRLCallback flag given, discriminator
+    and policy-reward flags alike, each overriding one default (none given: the defaults)."""
+    overrides = optional_airl_kwargs(args)
+    for name in ("policy_reward", "entropy_weight", "g_hidden"):
+        if getattr(args, name) is not None:
+            overrides[name] = getattr(args, name)
+    return overrides
+
+
 def disc_updates(text: str) -> int | str:
     """argparse type: a positive number of discriminator steps per rollout, or ``auto``."""
     return "auto" if text == "auto" else positive_int(text)

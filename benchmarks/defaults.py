@@ -24,7 +24,7 @@ from benchmarks.common import (
     Phase,
     Record,
     add_common_flags,
-    optional_airl_kwargs,
+    override_kwargs,
     positive_int,
     train_phase,
     true_return,
@@ -46,10 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     demos, ref = demos_path(args.env), manifest()[args.env]
     torch.set_num_threads(args.threads)
     # Flags given override a package default (and are part of the settings); none is the point.
-    overrides = optional_airl_kwargs(args)
-    for name in ("policy_reward", "entropy_weight", "g_hidden"):
-        if getattr(args, name) is not None:
-            overrides[name] = getattr(args, name)
+    overrides = override_kwargs(args)
     settings = {"env": args.env, "steps": args.steps, "eval_episodes": args.eval_episodes}
     settings |= {"overrides": overrides} if overrides else {}
     settings |= {"first_seed": args.first_seed} if args.first_seed else {}

@@ -30,7 +30,7 @@ from benchmarks.common import (
     Record,
     add_common_flags,
     no_demos_message,
-    optional_airl_kwargs,
+    override_kwargs,
     positive_int,
     train_phase,
     true_return,
@@ -58,10 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(args.threads)
     expert = EXPERTS[args.env]
     steps = args.steps or expert.steps
-    overrides = optional_airl_kwargs(args)
-    for name in ("policy_reward", "entropy_weight", "g_hidden"):
-        if getattr(args, name) is not None:
-            overrides[name] = getattr(args, name)
+    overrides = override_kwargs(args)
     settings = {"env": args.env, "steps": steps, "eval_episodes": args.eval_episodes}
     settings |= {"learner": expert.algo, "learner_kwargs": repr(expert.hyperparams)}
     settings |= {"overrides": overrides} if overrides else {}
