@@ -37,6 +37,7 @@ from airl_wrappers.replay import Rollout, RolloutReplay, rollout_rows, with_abso
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
 from airl_wrappers.spaces import action_dim, check_supported, obs_dim
 
+REPLAYS = ("recent", "reservoir")
 DIVERGED = (
     "The discriminator diverged: lower disc_lr, raise disc_grad_penalty, or check the "
     "demonstrations and observations for huge values. Training stopped before SB3 saw them."
@@ -56,7 +57,11 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
         demonstrations: expert `Demonstrations`, or a path: our ``.npz``, imitation's
             saved trajectories or a Minari dataset (see `load_demonstrations`).
         state_only: g(s) (disentangled, transferable) rather than g(s, a).
-        replay_iterations: how many recent rollouts serve as negatives (App. D: 20).
+        replay_iterations: how many rollouts serve as negatives (App. D: 20).
+        replay: which rollouts: ``"recent"``, the last ``replay_iterations`` (App. D), or
+            ``"reservoir"``, the newest and a uniform sample of all earlier ones, so that the
+            broad early policies stay among the negatives (the authors' replay favours
+            keeping old paths).
         entropy_weight: α in the policy reward f − α·log π; 1 gives log D − log(1 − D).
         log_pi: which log π(a|s) the entropy bonus and the discriminator use for Box actions
             of a Gaussian policy. ``"clipped"``: of the action the env executed, under the
@@ -134,6 +139,7 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
         *,
         state_only: bool = True,
         replay_iterations: int = 20,
+        replay: Literal["recent", "reservoir"] = "recent",
         entropy_weight: float = 1.0,
         log_pi: Literal["clipped", "sampled"] = "sampled",
         policy_reward: Literal["f", "g"] = "g",
@@ -194,7 +200,7 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
             )
         self.save_reward_every = save_reward_every
         self.obs_moments: RunningMoments | None = None
-        self.replay = RolloutReplay(replay_iterations)
+        self.replay = RolloutReplay(replay_iterations, one_of("replay", replay, REPLAYS))
         self.reward_net: RewardNet | GAILNet | None = None
         self.trainer: DiscriminatorTrainer | None = None
         self.generator = torch.Generator()
@@ -325,9 +331,9 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
         )
         if self.uses_absorbing:
             weights = self._absorbing_weights(rec.terminated_lengths)
-            self.replay.add(with_absorbing_rows(rows, weights))
+            self.replay.add(with_absorbing_rows(rows, weights), self.generator)
         else:
-            self.replay.add(rows)
+            self.replay.add(rows, self.generator)
         if self.obs_moments is not None:
             self._update_scale(rows["obs"])
         metrics = self.train_discriminator()

@@ -1,4 +1,4 @@
-"""Policy samples of the last K rollouts, mixed as negatives for the discriminator (App. D)."""
+"""Policy samples of past rollouts, mixed as negatives for the discriminator (App. D)."""
 
 from __future__ import annotations
 
@@ -67,20 +67,41 @@ def draw(n_rows: int, n: int, generator: torch.Generator, weights: np.ndarray | 
 
 
 class RolloutReplay:
-    """A first-in first-out store of whole rollouts; sampling is uniform over their rows."""
+    """Whole rollouts as negatives; sampling is uniform over their rows.
 
-    def __init__(self, capacity: int = 20) -> None:
+    ``keep="recent"``: the last ``capacity`` rollouts, first in first out (App. D).
+    ``keep="reservoir"``: the newest rollout and a uniform sample (reservoir sampling) of
+    ``capacity − 1`` of all earlier ones, so early, broad policies stay among the negatives
+    for the whole run, as the authors' replay keeps old paths ("eviction favours older ones").
+    """
+
+    def __init__(self, capacity: int = 20, keep: str = "recent") -> None:
         if capacity < 1:
             raise ValueError(f"replay_iterations must be at least 1, got {capacity}")
+        if keep not in ("recent", "reservoir"):
+            raise ValueError(f'replay must be "recent" or "reservoir", got {keep!r}')
+        if keep == "reservoir" and capacity < 2:
+            raise ValueError("a reservoir replay needs replay_iterations ≥ 2 (newest + older)")
         self.capacity = capacity
+        self.keep = keep
+        self.seen = 0  # rollouts added so far
         self.rollouts: deque[Rollout] = deque(maxlen=capacity)
         self._joined: Rollout | None = None
 
-    def add(self, rollout: Rollout) -> None:
+    def add(self, rollout: Rollout, generator: torch.Generator | None = None) -> None:
+        """Store ``rollout`` as the newest; a reservoir replay draws from ``generator``."""
         lengths = {len(v) for v in rollout.values()}
         if len(lengths) != 1:
             raise ValueError(f"rollout columns differ in length: {lengths}")
+        if self.keep == "reservoir" and len(self.rollouts) == self.capacity:
+            # Algorithm R: the previous newest, the seen-th older rollout, enters the reservoir
+            # (slots 0..K-2) with probability (K − 1) / seen, replacing a random slot.
+            previous = self.rollouts.pop()
+            slot = int(torch.randint(self.seen, (1,), generator=generator))
+            if slot < self.capacity - 1:
+                self.rollouts[slot] = previous
         self.rollouts.append(rollout)
+        self.seen += 1
         self._joined = None
 
     def __len__(self) -> int:
@@ -114,6 +135,8 @@ class RolloutReplay:
     def state_dict(self) -> dict[str, object]:
         return {
             "capacity": self.capacity,
+            "keep": self.keep,
+            "seen": self.seen,
             "rollouts": [
                 {k: torch.from_numpy(v.copy()) for k, v in r.items()} for r in self.rollouts
             ],
@@ -124,6 +147,8 @@ class RolloutReplay:
         rollouts = state["rollouts"]
         assert isinstance(capacity, int) and isinstance(rollouts, list)
         self.capacity = capacity
+        self.keep = str(state.get("keep", "recent"))
+        self.seen = int(state.get("seen", len(rollouts)))  # type: ignore[call-overload]
         self.rollouts = deque((_with_flags(r) for r in rollouts), maxlen=capacity)
         self._joined = None
 

@@ -82,6 +82,8 @@ def add_common_flags(parser: argparse.ArgumentParser) -> None:
     add("--disc-batch-size", type=positive_int, help="expert and policy rows per step, each")
     add("--disc-grad-penalty", type=float, help="λ of the gradient penalty on the logit")
     add("--replay-current-share", type=float, help="share of each batch from the newest rollout")
+    add("--replay", choices=("recent", "reservoir"), help="last K rollouts, or a uniform sample")
+    add("--replay-iterations", type=positive_int, help="rollouts the replay holds (K)")
     add("--log-pi", choices=("clipped", "sampled"), help="log π of the executed or sampled action")
     add("--absorbing-weight", choices=("episode", "horizon"), help="weight of absorbing rows")
     add("--n-steps", type=positive_int, help="TRPO steps per env per update (batch / envs)")
@@ -102,6 +104,8 @@ AIRL_FLAGS = (
     "disc_batch_size",
     "disc_grad_penalty",
     "replay_current_share",
+    "replay",
+    "replay_iterations",
     "log_pi",
     "absorbing_weight",
 )

@@ -149,6 +149,7 @@ def test_running_scaling_tracks_expert_and_policy_and_resumes(
         ({"log_pi": "executed"}, "log_pi must be"),
         ({"obs_scaling": "minmax"}, "obs_scaling must be"),
         ({"replay_current_share": 1.5}, "replay_current_share"),
+        ({"replay": "all"}, "replay must be"),
     ],
 )
 def test_bad_options_are_named(

@@ -124,3 +124,54 @@ def test_weighted_rows_are_drawn_in_proportion_and_unit_weights_draw_as_before()
     replay.add(out)
     sampled = replay.sample(10_000, torch.Generator().manual_seed(0))
     assert sampled["absorbing"].mean() == pytest.approx(10 / 12, abs=0.02)
+
+
+def tags(replay: RolloutReplay) -> list[int]:
+    return [int(r["obs"][0, 0]) for r in replay.rollouts]
+
+
+def test_reservoir_keeps_the_newest_and_replaces_a_slot_by_algorithm_r() -> None:
+    replay, gen = RolloutReplay(capacity=3, keep="reservoir"), torch.Generator().manual_seed(3)
+    for tag in range(3):
+        replay.add(rollout(tag), gen)
+    assert tags(replay) == [0, 1, 2]  # not full before: everything kept, no draw
+    expected = torch.Generator().manual_seed(3)
+    # Adding 3: rollout 2 becomes the third older one; it takes slot j = randint(3) if j < 2.
+    slot = int(torch.randint(3, (1,), generator=expected))
+    replay.add(rollout(3), gen)
+    older = [0, 1]
+    if slot < 2:
+        older[slot] = 2
+    assert tags(replay) == [*older, 3]
+    assert replay.seen == 4 and len(replay) == 12
+
+
+def test_reservoir_holds_a_uniform_sample_of_all_earlier_rollouts() -> None:
+    kept = np.zeros(40)
+    for trial in range(300):
+        replay, gen = RolloutReplay(5, keep="reservoir"), torch.Generator().manual_seed(trial)
+        for tag in range(41):
+            replay.add(rollout(tag, n=1), gen)
+        assert tags(replay)[-1] == 40
+        kept[tags(replay)[:-1]] += 1
+    share = kept / 300  # each of the 40 older rollouts: kept with probability 4/40
+    assert share.sum() == pytest.approx(4.0)
+    assert share[:20].mean() == pytest.approx(0.1, abs=0.025)  # early ones stay, unlike FIFO
+    assert share[20:].mean() == pytest.approx(0.1, abs=0.025)
+    recent = RolloutReplay(5)
+    for tag in range(41):
+        recent.add(rollout(tag, n=1))
+    assert tags(recent) == [36, 37, 38, 39, 40]
+
+
+def test_reservoir_state_round_trip_and_bad_settings() -> None:
+    replay, gen = RolloutReplay(3, keep="reservoir"), torch.Generator().manual_seed(0)
+    for tag in range(7):
+        replay.add(rollout(tag), gen)
+    other = RolloutReplay(20)
+    other.load_state_dict(replay.state_dict())
+    assert (other.keep, other.seen, tags(other)) == ("reservoir", 7, tags(replay))
+    with pytest.raises(ValueError, match='"recent" or "reservoir"'):
+        RolloutReplay(3, keep="all")
+    with pytest.raises(ValueError, match="≥ 2"):
+        RolloutReplay(1, keep="reservoir")
