@@ -101,6 +101,9 @@ SETTINGS: dict[str, dict[str, Any]] = {
     "chosen-g": CHOSEN | {"policy_reward": "g"},
     "chosen-g-clip": CHOSEN | {"policy_reward": "g", "log_pi": "clipped"},
     "chosen-g-bounds": CHOSEN | {"policy_reward": "g", "obs_scaling": "bounds"},
+    # Session 7's Pendulum candidate E1 on top of the defaults (chosen-g-bounds).
+    "chosen-g-bounds-clip-reservoir": CHOSEN
+    | {"policy_reward": "g", "obs_scaling": "bounds", "log_pi": "clipped", "replay": "reservoir"},
 }
 
 
