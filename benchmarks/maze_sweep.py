@@ -104,6 +104,9 @@ SETTINGS: dict[str, dict[str, Any]] = {
     # Session 7's Pendulum candidate E1 on top of the defaults (chosen-g-bounds).
     "chosen-g-bounds-clip-reservoir": CHOSEN
     | {"policy_reward": "g", "obs_scaling": "bounds", "log_pi": "clipped", "replay": "reservoir"},
+    # ... and its candidate E3: the defaults with App. D's alpha = 0.1.
+    "chosen-g-bounds-alpha0.1": CHOSEN
+    | {"policy_reward": "g", "obs_scaling": "bounds", "entropy_weight": 0.1},
 }
 
 

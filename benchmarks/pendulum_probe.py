@@ -57,7 +57,9 @@ def probe(net: RewardNet) -> dict[str, float]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.pendulum_probe", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.pendulum_probe", description=__doc__
+    )
     parser.add_argument("runs", nargs="+", type=Path, help="run directories holding irl/")
     args = parser.parse_args(argv)
     print(f"{'run':60s} {'steps':>7s} {'r all':>6s} {'r up':>6s} {'range':>6s}  peak (θ, θ̇)")
