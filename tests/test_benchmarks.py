@@ -483,3 +483,26 @@ def test_absorbing_probe_sets_r_abs_and_refuses_rewards_without_one(
     assert absorbing_probe.main(argv) == 0
     assert load_reward(tmp_path / "w" / "reward.airl").absorbing_value == pytest.approx(-147.0)
     assert "r_abs -3.0: re-optimised true return" in capsys.readouterr().out
+
+
+def test_pendulum_probe_finds_the_peak_of_a_g_that_is_cos_theta(tmp_path: Path) -> None:
+    from benchmarks import pendulum_probe
+
+    net = RewardNet(RewardNetConfig(obs_dim=3, act_dim=1, g_hidden=()))
+    with torch.no_grad():
+        linear = net.g_net[0]
+        linear.weight.copy_(torch.tensor([[1.0, 0.0, 0.0]]))  # g = cos θ: highest upright
+        linear.bias.zero_()
+    run = tmp_path / "run"
+    (run / "irl").mkdir(parents=True)
+    state = {"config": net.config.to_dict(), "reward_net": net.state_dict()}
+    torch.save(state, run / "irl" / "airl-2048.pt")
+    metrics = pendulum_probe.probe(pendulum_probe.net_from_checkpoint(run / "irl" / "airl-2048.pt"))
+    assert metrics["peak_theta"] == pytest.approx(0.0, abs=0.1)
+    assert metrics["g_range"] == pytest.approx(2.0, abs=0.01)
+    # cos θ against −(θ² + 0.1 θ̇²): strongly, not perfectly, correlated; upright (|θ| < 1)
+    # the true reward varies mostly with θ̇ (0.1 θ̇² up to 6.4 against θ² ≤ 1), which cos θ lacks
+    assert 0.6 < metrics["r_all"] < 0.99 and 0.05 < metrics["r_upright"] < 0.4
+    net.g_net[0].weight.data.neg_()  # g = −cos θ: anticorrelated
+    metrics = pendulum_probe.probe(net)
+    assert metrics["r_all"] < -0.6 and abs(abs(metrics["peak_theta"]) - math.pi) < 0.1
