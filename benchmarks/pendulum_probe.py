@@ -24,10 +24,8 @@ from airl_wrappers.reward_net import RewardNet, RewardNetConfig, make_net
 
 def grid(n: int = 64) -> tuple[np.ndarray, np.ndarray]:
     """(θ, θ̇) pairs on an n × n grid, and Pendulum's true reward there (zero torque)."""
-    theta, theta_dot = np.meshgrid(
-        np.linspace(-math.pi, math.pi, n, endpoint=False), np.linspace(-8, 8, n)
-    )
-    theta, theta_dot = theta.ravel(), theta_dot.ravel()
+    mesh = np.meshgrid(np.linspace(-math.pi, math.pi, n, endpoint=False), np.linspace(-8, 8, n))
+    theta, theta_dot = mesh[0].ravel(), mesh[1].ravel()
     return np.stack([theta, theta_dot], 1), -(theta**2 + 0.1 * theta_dot**2)
 
 
