@@ -61,7 +61,11 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
         replay: which rollouts: ``"recent"``, the last ``replay_iterations`` (App. D), or
             ``"reservoir"``, the newest and a uniform sample of all earlier ones, so that the
             broad early policies stay among the negatives (the authors' replay favours
-            keeping old paths).
+            keeping old paths). With ``log_pi="clipped"`` it makes both the AIRL policy and
+            the reward work on Pendulum (selection seeds 10 and 11: policy 0.98 and 0.99,
+            re-optimised 0.975 and 0.97, against −0.38 and 0.95/0.73 with the defaults), but
+            its reward fails the validation mazes (0.21 against 0.92), whose middle gap
+            needs states that only a widely exploring policy visits.
         entropy_weight: α in the policy reward f − α·log π; 1 gives log D − log(1 − D).
         log_pi: which log π(a|s) the entropy bonus and the discriminator use for Box actions
             of a Gaussian policy. ``"clipped"``: of the action the env executed, under the
