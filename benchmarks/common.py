@@ -25,7 +25,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from sb3_contrib import TRPO
-from stable_baselines3 import A2C, PPO
+from stable_baselines3 import A2C, PPO, SAC
+from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
@@ -56,7 +57,10 @@ MUJOCO_TRPO: dict[str, Any] = {
 }
 CURVE_HEADER = "steps,return,episodes\n"
 # The learners a phase can use: the on-policy algorithms AIRLCallback works with.
-LEARNERS: dict[str, type[OnPolicyAlgorithm]] = {"trpo": TRPO, "ppo": PPO, "a2c": A2C}
+# SAC only re-optimises a learned reward (Rethinking-AIRL's finding: an entropy-regularised
+# off-policy learner transfers AIRL rewards better); its replay buffer is not checkpointed,
+# so a resumed SAC phase starts with an empty one.
+LEARNERS: dict[str, type[BaseAlgorithm]] = {"trpo": TRPO, "ppo": PPO, "a2c": A2C, "sac": SAC}
 
 
 def hidden_sizes(text: str) -> tuple[int, ...]:
@@ -182,7 +186,7 @@ class Phase:
 class Trained:
     """A trained model acting on raw observations (it applies its own normalisation)."""
 
-    model: OnPolicyAlgorithm
+    model: BaseAlgorithm
     vec_normalize: VecNormalize | None
 
     def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, Any]:
@@ -273,6 +277,8 @@ def train_phase(directory: Path, phase: Phase, seed: int) -> Trained:
     directory.mkdir(parents=True, exist_ok=True)
     saved = directory / "model.zip"
     learner = LEARNERS[phase.algo]
+    if phase.airl is not None and not issubclass(learner, OnPolicyAlgorithm):
+        raise ValueError(f"AIRLCallback trains on-policy learners only, not {phase.algo}")
     model = learner.load(saved, device="cpu") if saved.is_file() else None
     done = 0 if model is None else model.num_timesteps
     wrapper: Any = LearnedRewardWrapper if phase.reward is not None else None

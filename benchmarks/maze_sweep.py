@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -91,6 +92,8 @@ SETTINGS: dict[str, dict[str, Any]] = {
     "raw-clip": RAW | {"log_pi": "clipped"},  # H5: entropy that is not free under clipping
     # Stage 2, written after stage 1's validation scores (never a test score) were seen:
     "raw-r25": {"snapshot_of": "raw", "round": 25},  # H6: raw's reward after 51k steps
+    # Re-optimised by SAC with SB3's defaults (one env), not TRPO: the defaults' final reward.
+    "chosen-g-bounds-sac": {"snapshot_of": "chosen-g-bounds", "round": None, "reopt_algo": "sac"},
     "raw-gp-clip": RAW | {"disc_grad_penalty": 0.01, "log_pi": "clipped"},
     "raw-gp-ratio": RAW
     | {"disc_grad_penalty": 0.01, "disc_updates": None}
@@ -146,6 +149,8 @@ def make_methods(args: argparse.Namespace, workdir: Path) -> dict[str, Any]:
             returns = {}
             for maze, env_id in VALIDATION.items():
                 phase = Phase(env_id, args.reopt_steps, reward=reward, **common)
+                if setting.get("reopt_algo", "trpo") != "trpo":  # that learner's own defaults
+                    phase = replace(phase, algo=setting["reopt_algo"], n_envs=1, trpo={})
                 trained = train_phase(root / f"reopt-{maze}", phase, seed + 1)
                 returns[maze] = true_return(trained, env_id, episodes, seed)[0]
             train_return = None if policy is None else true_return(policy, TRAIN, episodes, seed)[0]
@@ -178,7 +183,7 @@ def reward_file(workdir: Path, name: str, seed: int) -> Path:
     setting = SETTINGS[name]
     if "snapshot_of" in setting:
         source = workdir / setting["snapshot_of"] / f"seed{seed}" / "reward.airl"
-        return snapshot_path(source, setting["round"])
+        return source if setting["round"] is None else snapshot_path(source, setting["round"])
     return workdir / name / f"seed{seed}" / "reward.airl"
 
 

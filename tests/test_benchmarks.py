@@ -168,6 +168,22 @@ def test_interrupted_phase_resumes_from_its_last_checkpoint(
     assert (tmp_path / "run" / "model.zip").stat().st_mtime_ns == mtime
 
 
+def test_sac_re_optimises_a_learned_reward_and_refuses_the_callback(tmp_path: Path) -> None:
+    from stable_baselines3 import SAC
+
+    env = gym.make("Pendulum-v1")
+    net = RewardNet(RewardNetConfig(obs_dim=3, act_dim=1))
+    reward = save_reward_file(tmp_path / "r.airl", net, env.observation_space, env.action_space)
+    sac = {"learning_starts": 150, "buffer_size": 1000}
+    phase = Phase("Pendulum-v1", 200, 1, sac, reward=reward, progress=False, algo="sac")
+    trained = train_phase(tmp_path / "run", phase, seed=0)
+    assert isinstance(trained.model, SAC) and trained.model.num_timesteps == 200
+    assert trained.predict(np.zeros((1, 3), np.float32))[0].shape == (1, 1)
+    airl = {"demonstrations": str(demos_path("Pendulum-v1"))}
+    with pytest.raises(ValueError, match="on-policy learners only, not sac"):
+        train_phase(tmp_path / "run2", replace(phase, airl=airl, reward=None), seed=0)
+
+
 def check_outputs(out: Path, name: str, methods: set[str]) -> dict[str, Any]:
     summary = json.loads((out / f"{name}.json").read_text())
     assert set(summary) == methods
