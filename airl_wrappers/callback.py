@@ -51,7 +51,7 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
     (docs/results.md, "Choosing the discriminator on validation mazes" and "Package defaults
     on Pendulum and the maze"): a 2×32 g, a gradient penalty of 1e-3 on observations scaled
     by the space's bounds, 4 discriminator samples per env step, and the policy trained on
-    g − α·log π with α = 1. They favour the reward (the product) over the AIRL policy itself.
+    g − α·log π with App. D's α = 0.1, with which the AIRL policy imitates as well.
 
     Args:
         demonstrations: expert `Demonstrations`, or a path: our ``.npz``, imitation's
@@ -61,12 +61,16 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
         replay: which rollouts: ``"recent"``, the last ``replay_iterations`` (App. D), or
             ``"reservoir"``, the newest and a uniform sample of all earlier ones, so that the
             broad early policies stay among the negatives (the authors' replay favours
-            keeping old paths). With ``log_pi="clipped"`` it makes both the AIRL policy and
-            the reward work on Pendulum (selection seeds 10 and 11: policy 0.98 and 0.99,
-            re-optimised 0.975 and 0.97, against −0.38 and 0.95/0.73 with the defaults), but
-            its reward fails the validation mazes (0.21 against 0.92), whose middle gap
-            needs states that only a widely exploring policy visits.
+            keeping old paths). With ``log_pi="clipped"`` and α = 1 it makes both the AIRL
+            policy and the reward work on Pendulum (selection seeds 10 and 11: policy 0.98
+            and 0.99, re-optimised 0.975 and 0.97), but its reward fails the validation
+            mazes (0.21 against the defaults' 0.95), whose middle gap needs states that
+            only a widely exploring policy visits.
         entropy_weight: α in the policy reward f − α·log π; 1 gives log D − log(1 − D).
+            0.1 (App. D; session 7): validation mazes 0.95 against 0.92 with 1, and on
+            Pendulum (selection seeds 10, 11) an AIRL policy at 0.99 and 0.96 of the expert
+            against −0.38 and −0.36 with 1, whose free bonus under clipping blows the
+            policy's std up; its reward re-optimised to 0.93 and 0.07 (with 1: 0.95, 0.73).
         log_pi: which log π(a|s) the entropy bonus and the discriminator use for Box actions
             of a Gaussian policy. ``"clipped"``: of the action the env executed, under the
             Gaussian clipped to the bounds (a point mass on each bound), so a policy cannot
@@ -144,7 +148,7 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
         state_only: bool = True,
         replay_iterations: int = 20,
         replay: Literal["recent", "reservoir"] = "recent",
-        entropy_weight: float = 1.0,
+        entropy_weight: float = 0.1,
         log_pi: Literal["clipped", "sampled"] = "sampled",
         policy_reward: Literal["f", "g"] = "g",
         discriminator: Literal["airl", "gail"] = "airl",

@@ -334,7 +334,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     group.add_argument("--state-action", dest="state_only", action="store_false", help="g(s, a)")
     p.set_defaults(state_only=True)  # the disentangled reward, the one that transfers
-    p.add_argument("--entropy-weight", type=float, default=1.0, help="α of f − α·log π" + DEFAULT)
+    p.add_argument("--entropy-weight", type=float, default=0.1, help="α of f − α·log π" + DEFAULT)
     p.add_argument(
         "--policy-reward",
         choices=("f", "g"),

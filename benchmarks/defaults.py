@@ -15,10 +15,13 @@ comparison (they enter the settings, so such a grid has its own work directory).
 from __future__ import annotations
 
 import argparse
+import inspect
 import sys
+from typing import Any
 
 import torch
 
+from airl_wrappers import AIRLCallback
 from airl_wrappers.data import demos_path, manifest
 from benchmarks.common import (
     Phase,
@@ -30,6 +33,13 @@ from benchmarks.common import (
     true_return,
 )
 from benchmarks.grid import Grid, report, summarize
+
+
+def package_defaults() -> dict[str, Any]:
+    """AIRLCallback's keyword defaults (those that shape training; not paths or logging)."""
+    skip = {"demonstrations", "seed", "save_reward_path", "save_reward_every", "verbose"}
+    params = inspect.signature(AIRLCallback.__init__).parameters.values()
+    return {p.name: p.default for p in params if p.name not in skip and p.default is not p.empty}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -48,6 +58,9 @@ def main(argv: list[str] | None = None) -> int:
     # Flags given override a package default (and are part of the settings); none is the point.
     overrides = override_kwargs(args)
     settings = {"env": args.env, "steps": args.steps, "eval_episodes": args.eval_episodes}
+    # The defaults themselves are part of the settings: when a default changes, the runs made
+    # with the old one are in another work directory, never resumed or skipped as if current.
+    settings |= {"package_defaults": package_defaults()}
     settings |= {"overrides": overrides} if overrides else {}
     settings |= {"first_seed": args.first_seed} if args.first_seed else {}
     name = f"defaults_{args.env.replace('/', '__')}"

@@ -128,11 +128,11 @@ def test_train_with_a2c(tmp_path: Path) -> None:
 
 
 def test_train_state_action_reward(tmp_path: Path) -> None:
-    args = ["train", ENV, str(demos_path(ENV)), "--state-action", "--entropy-weight", "0.1"]
+    args = ["train", ENV, str(demos_path(ENV)), "--state-action", "--entropy-weight", "0.3"]
     args += ["--steps", "64", "--algo-kwargs", '{"n_steps": 64, "batch_size": 64}', "--no-progress"]
     assert main([*args, "--out", str(tmp_path)]) == 0
     reward = load_reward(tmp_path / "reward.airl")
-    assert not reward.state_only and reward.metadata["extra"]["entropy_weight"] == 0.1
+    assert not reward.state_only and reward.metadata["extra"]["entropy_weight"] == 0.3
     obs = np.zeros((2, 3), np.float32)
     assert not np.allclose(*[reward(obs[:1], np.array([[a]], np.float32)) for a in (-2, 2)])
 
