@@ -15,6 +15,7 @@ from the last checkpoint with fresh environments (close to, not bit-for-bit, an 
 from __future__ import annotations
 
 import argparse
+import inspect
 import io
 import json
 import os
@@ -134,6 +135,13 @@ def override_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         if getattr(args, name) is not None:
             overrides[name] = getattr(args, name)
     return overrides
+
+
+def package_defaults() -> dict[str, Any]:
+    """AIRLCallback's keyword defaults (those that shape training; not paths or logging)."""
+    skip = {"demonstrations", "seed", "save_reward_path", "save_reward_every", "verbose"}
+    params = inspect.signature(AIRLCallback.__init__).parameters.values()
+    return {p.name: p.default for p in params if p.name not in skip and p.default is not p.empty}
 
 
 def disc_updates(text: str) -> int | str:

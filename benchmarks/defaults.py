@@ -15,31 +15,22 @@ comparison (they enter the settings, so such a grid has its own work directory).
 from __future__ import annotations
 
 import argparse
-import inspect
 import sys
-from typing import Any
 
 import torch
 
-from airl_wrappers import AIRLCallback
 from airl_wrappers.data import demos_path, manifest
 from benchmarks.common import (
     Phase,
     Record,
     add_common_flags,
     override_kwargs,
+    package_defaults,
     positive_int,
     train_phase,
     true_return,
 )
 from benchmarks.grid import Grid, report, summarize
-
-
-def package_defaults() -> dict[str, Any]:
-    """AIRLCallback's keyword defaults (those that shape training; not paths or logging)."""
-    skip = {"demonstrations", "seed", "save_reward_path", "save_reward_every", "verbose"}
-    params = inspect.signature(AIRLCallback.__init__).parameters.values()
-    return {p.name: p.default for p in params if p.name not in skip and p.default is not p.empty}
 
 
 def main(argv: list[str] | None = None) -> int:

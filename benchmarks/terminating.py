@@ -31,6 +31,7 @@ from benchmarks.common import (
     add_common_flags,
     no_demos_message,
     override_kwargs,
+    package_defaults,
     positive_int,
     train_phase,
     true_return,
@@ -63,6 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     settings |= {"learner": expert.algo, "learner_kwargs": repr(expert.hyperparams)}
     settings |= {"overrides": overrides} if overrides else {}
     settings |= {"first_seed": args.first_seed} if args.first_seed else {}
+    settings |= {"package_defaults": package_defaults()}  # a changed default: a new directory
     name = f"terminating_{args.env.replace('/', '__')}"
     grid = Grid(args.workdir, name, settings)
     common: dict[str, Any] = {"n_envs": expert.n_envs, "trpo": expert.hyperparams}

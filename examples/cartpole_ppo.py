@@ -59,7 +59,9 @@ def main() -> None:
     torch.set_num_threads(1)
 
     # 1. Learn a reward from the shipped demonstrations (50 episodes of a PPO expert, 500 each).
-    airl = AIRLCallback(str(demos_path(ENV_ID)), absorbing=not args.no_absorbing, seed=args.seed)
+    # α = 1, the default when the numbers above were measured (it is 0.1 since session 7).
+    demos = str(demos_path(ENV_ID))
+    airl = AIRLCallback(demos, entropy_weight=1.0, absorbing=not args.no_absorbing, seed=args.seed)
     env = make_vec_env(ENV_ID, n_envs=N_ENVS, seed=args.seed)
     learner = PPO("MlpPolicy", env, seed=args.seed, **PPO_KWARGS)
     learner.learn(steps, callback=airl)
