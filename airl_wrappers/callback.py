@@ -37,7 +37,6 @@ from airl_wrappers.replay import Rollout, RolloutReplay, rollout_rows, with_abso
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
 from airl_wrappers.spaces import action_dim, check_supported, obs_dim
 
-REPLAYS = ("recent", "reservoir")
 DIVERGED = (
     "The discriminator diverged: lower disc_lr, raise disc_grad_penalty, or check the "
     "demonstrations and observations for huge values. Training stopped before SB3 saw them."
@@ -208,7 +207,7 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
             )
         self.save_reward_every = save_reward_every
         self.obs_moments: RunningMoments | None = None
-        self.replay = RolloutReplay(replay_iterations, one_of("replay", replay, REPLAYS))
+        self.replay = RolloutReplay(replay_iterations, replay)  # it names a bad ``replay``
         self.reward_net: RewardNet | GAILNet | None = None
         self.trainer: DiscriminatorTrainer | None = None
         self.generator = torch.Generator()

@@ -12,6 +12,8 @@ from gymnasium import spaces
 from airl_wrappers.spaces import encode_actions
 
 Rollout = dict[str, np.ndarray]
+# Which rollouts a replay keeps (AIRLCallback's ``replay``); see RolloutReplay.
+REPLAYS = ("recent", "reservoir")
 
 
 def rollout_rows(
@@ -78,7 +80,7 @@ class RolloutReplay:
     def __init__(self, capacity: int = 20, keep: str = "recent") -> None:
         if capacity < 1:
             raise ValueError(f"replay_iterations must be at least 1, got {capacity}")
-        if keep not in ("recent", "reservoir"):
+        if keep not in REPLAYS:
             raise ValueError(f'replay must be "recent" or "reservoir", got {keep!r}')
         if keep == "reservoir" and capacity < 2:
             raise ValueError("a reservoir replay needs replay_iterations ≥ 2 (newest + older)")

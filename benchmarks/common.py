@@ -39,6 +39,7 @@ from airl_wrappers import AIRLCallback, LearnedRewardWrapper
 from airl_wrappers._io import atomic_write_bytes
 from airl_wrappers.cli import positive_int
 from airl_wrappers.obs_scaling import OBS_SCALINGS
+from airl_wrappers.replay import REPLAYS
 
 Record = dict[str, Any]  # one finished (method, seed): "return", "steps", ...
 # App. D: a two-layer, 32-unit ReLU Gaussian policy for every method (it gives no critic).
@@ -87,7 +88,7 @@ def add_common_flags(parser: argparse.ArgumentParser) -> None:
     add("--disc-batch-size", type=positive_int, help="expert and policy rows per step, each")
     add("--disc-grad-penalty", type=float, help="λ of the gradient penalty on the logit")
     add("--replay-current-share", type=float, help="share of each batch from the newest rollout")
-    add("--replay", choices=("recent", "reservoir"), help="last K rollouts, or a uniform sample")
+    add("--replay", choices=REPLAYS, help="last K rollouts, or a uniform sample")
     add("--replay-iterations", type=positive_int, help="rollouts the replay holds (K)")
     add("--log-pi", choices=("clipped", "sampled"), help="log π of the executed or sampled action")
     add("--absorbing-weight", choices=("episode", "horizon"), help="weight of absorbing rows")

@@ -78,6 +78,7 @@ BASE: dict[str, Any] = {
 }
 RAW = {"obs_scaling": "none"}
 CHOSEN = RAW | {"disc_grad_penalty": 0.001}  # the setting chosen on these mazes
+CHOSEN_G_BOUNDS = CHOSEN | {"policy_reward": "g", "obs_scaling": "bounds"}  # session 5's defaults
 # One hypothesis per row of issue 11; the first stage changes one thing against "raw" (the
 # strongest lead), the second combines what won.
 SETTINGS: dict[str, dict[str, Any]] = {
@@ -103,13 +104,12 @@ SETTINGS: dict[str, dict[str, Any]] = {
     # Pendulum and the maze"): the chosen setting with a Pendulum candidate's changes.
     "chosen-g": CHOSEN | {"policy_reward": "g"},
     "chosen-g-clip": CHOSEN | {"policy_reward": "g", "log_pi": "clipped"},
-    "chosen-g-bounds": CHOSEN | {"policy_reward": "g", "obs_scaling": "bounds"},
+    "chosen-g-bounds": CHOSEN_G_BOUNDS,
     # Session 7's Pendulum candidate E1 on top of the defaults (chosen-g-bounds).
-    "chosen-g-bounds-clip-reservoir": CHOSEN
-    | {"policy_reward": "g", "obs_scaling": "bounds", "log_pi": "clipped", "replay": "reservoir"},
+    "chosen-g-bounds-clip-reservoir": CHOSEN_G_BOUNDS
+    | {"log_pi": "clipped", "replay": "reservoir"},
     # ... and its candidate E3: the defaults with App. D's alpha = 0.1.
-    "chosen-g-bounds-alpha0.1": CHOSEN
-    | {"policy_reward": "g", "obs_scaling": "bounds", "entropy_weight": 0.1},
+    "chosen-g-bounds-alpha0.1": CHOSEN_G_BOUNDS | {"entropy_weight": 0.1},
 }
 
 

@@ -16,7 +16,7 @@ def test_keeps_exactly_the_last_k_rollouts() -> None:
     replay = RolloutReplay(capacity=3)
     for tag in range(5):
         replay.add(rollout(tag))
-    assert [int(r["obs"][0, 0]) for r in replay.rollouts] == [2, 3, 4]
+    assert tags(replay) == [2, 3, 4]
     assert len(replay) == 12
     sampled = replay.sample(500, torch.Generator().manual_seed(0))["obs"][:, 0]
     assert set(np.unique(sampled).tolist()) == {2.0, 3.0, 4.0}
