@@ -87,10 +87,9 @@ def main() -> None:
         demos,
         state_only=True,  # g(s): the disentangled reward that survives a change of dynamics
         replay_iterations=20,  # negatives from the last 20 rollouts (App. D)
-        # α = 1 keeps the policy a maximum-entropy one, so its samples cover the states a
-        # fresh learner will visit and g is right there too; with α = 0.1 the AIRL policy
-        # imitates better, but the saved reward re-optimises worse.
-        entropy_weight=1.0,
+        # α in g − α·log π: the package default 0.1 (App. D), with which the AIRL policy
+        # itself imitates; α = 1 pays a free entropy bonus under SB3's action clipping.
+        entropy_weight=0.1,
         # Train this policy on g − α·log π rather than f − α·log π: the same optimum (f − g is
         # potential-based shaping by h), but the critic need not chase h, which the
         # discriminator changes every rollout. With "f", TRPO makes no progress here.
@@ -134,11 +133,14 @@ def main() -> None:
     for name in ("AIRL policy (TRPO + AIRLCallback)", "re-optimised on learned reward"):
         score = (rows[name][0] - low) / (high - low)
         print(f"  {name}: {score:.2f} of the way from random to the expert")
-    # The AIRL policy is a by-product: with α = 1 it stays a maximum-entropy policy, and the
-    # package's defaults were chosen for the saved reward (docs/results.md, "Package defaults").
-    print(
-        "  (the product is the saved reward; the AIRL policy need not imitate with these defaults)"
-    )
+    if (rows["re-optimised on learned reward"][0] - low) / (high - low) < 0.9:
+        # Say plainly what the numbers mean rather than leave a user to find it in the FAQ.
+        print(
+            "  The fresh learner did not reach the expert on this reward. Re-optimising a "
+            "Pendulum reward\n  from scratch is the package's known open problem: with the "
+            "package defaults in SB3's\n  default TRPO it reached 0.9 of the expert on 2 of 5 "
+            "seeds measured (docs/results.md)."
+        )
 
 
 if __name__ == "__main__":
