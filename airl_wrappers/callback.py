@@ -50,7 +50,8 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
     (docs/results.md, "Choosing the discriminator on validation mazes" and "Package defaults
     on Pendulum and the maze"): a 2×32 g, a gradient penalty of 1e-3 on observations scaled
     by the space's bounds, 4 discriminator samples per env step, and the policy trained on
-    g − α·log π with App. D's α = 0.1, with which the AIRL policy imitates as well.
+    g − α·log π with App. D's α = 0.1, with which the AIRL policy imitates as well. Scored
+    once on the test maze, the saved state-only reward re-optimises to 0.99 of the oracle.
 
     Args:
         demonstrations: expert `Demonstrations`, or a path: our ``.npz``, imitation's
