@@ -20,7 +20,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize, unwrap_vec_normalize
 
-from airl_wrappers.callback_rounds import DiscriminatorRounds, one_of
+from airl_wrappers.callback_rounds import DiscriminatorRounds
 from airl_wrappers.callback_state import CallbackState, snapshot_path
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import DiscriminatorTrainer
@@ -28,6 +28,7 @@ from airl_wrappers.errors import (
     HORIZON_MESSAGE,
     UnsupportedAlgorithmError,
     VariableHorizonWarning,
+    one_of,
     require_finite,
 )
 from airl_wrappers.formats import load_demonstrations, resolve_time_limits

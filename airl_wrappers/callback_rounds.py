@@ -6,7 +6,7 @@ reward overfitting. A mixin of ``AIRLCallback``, which owns the attributes it re
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 import torch
@@ -20,16 +20,6 @@ from airl_wrappers.policy_log_prob import policy_log_prob, uses_clipped_log_pi
 from airl_wrappers.recorder import RolloutRecorder
 from airl_wrappers.replay import Rollout, RolloutReplay, draw
 from airl_wrappers.reward_net import GAILNet, RewardNet
-
-Choice = TypeVar("Choice", bound=str)
-
-
-def one_of(name: str, value: Choice, choices: Sequence[str]) -> Choice:
-    """``value``, or a ValueError naming the option and its choices."""
-    if value not in choices:
-        spelled = " or ".join(f'"{c}"' for c in choices)
-        raise ValueError(f"{name} must be {spelled}, got {value!r}")
-    return value
 
 
 class DiscriminatorRounds:

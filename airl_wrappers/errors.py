@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TypeVar
+
+Choice = TypeVar("Choice", bound=str)
+
 
 class AIRLError(Exception):
     """Base class of every error this package raises on purpose."""
@@ -21,6 +26,14 @@ class RewardFileError(AIRLError, ValueError):
 
 class NonFiniteError(AIRLError, FloatingPointError):
     """A reward model, its file or a training step produced NaN or infinity."""
+
+
+def one_of(name: str, value: Choice, choices: Sequence[str]) -> Choice:
+    """``value``, or a ValueError naming the option and its choices."""
+    if value not in choices:
+        spelled = " or ".join(f'"{c}"' for c in choices)
+        raise ValueError(f"{name} must be {spelled}, got {value!r}")
+    return value
 
 
 def require_finite(values: object, what: str, fix: str) -> None:

@@ -9,6 +9,7 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
+from airl_wrappers.errors import one_of
 from airl_wrappers.spaces import encode_actions
 
 Rollout = dict[str, np.ndarray]
@@ -80,8 +81,7 @@ class RolloutReplay:
     def __init__(self, capacity: int = 20, keep: str = "recent") -> None:
         if capacity < 1:
             raise ValueError(f"replay_iterations must be at least 1, got {capacity}")
-        if keep not in REPLAYS:
-            raise ValueError(f'replay must be "recent" or "reservoir", got {keep!r}')
+        one_of("replay", keep, REPLAYS)
         if keep == "reservoir" and capacity < 2:
             raise ValueError("a reservoir replay needs replay_iterations ≥ 2 (newest + older)")
         self.capacity = capacity

@@ -130,10 +130,13 @@ def main() -> None:
         print(f"  {name:36s} {mean:9.1f} ± {std:6.1f}")
     # Say what happened, from the numbers: expert-normalised, 1 = the expert, 0 = random.
     low, high = rows["random policy"][0], rows["expert (demonstrations)"][0]
-    for name in ("AIRL policy (TRPO + AIRLCallback)", "re-optimised on learned reward"):
-        score = (rows[name][0] - low) / (high - low)
+    scores = {
+        name: (rows[name][0] - low) / (high - low)
+        for name in ("AIRL policy (TRPO + AIRLCallback)", "re-optimised on learned reward")
+    }
+    for name, score in scores.items():
         print(f"  {name}: {score:.2f} of the way from random to the expert")
-    if (rows["re-optimised on learned reward"][0] - low) / (high - low) < 0.9:
+    if scores["re-optimised on learned reward"] < 0.9:
         # Say plainly what the numbers mean rather than leave a user to find it in the FAQ.
         print(
             "  The fresh learner did not reach the expert on this reward. Re-optimising a "
