@@ -6,12 +6,7 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
-from airl_wrappers.wrappers import (
-    RewardSource,
-    check_reward_fits,
-    checked_rewards,
-    resolve_reward,
-)
+from airl_wrappers.wrappers import RewardSource, check_reward_fits, resolve_reward, step_rewards
 
 
 class LearnedRewardVecEnvWrapper(VecEnvWrapper):
@@ -19,10 +14,12 @@ class LearnedRewardVecEnvWrapper(VecEnvWrapper):
     at true terminations), env rewards in infos.
 
     Wrap the raw VecEnv and put any VecNormalize on top: the reward takes original
-    observations.
+    observations. ``shaped`` pays f instead of g, as in `LearnedRewardWrapper`.
     """
 
-    def __init__(self, venv: VecEnv, reward: RewardSource, check_spaces: bool = True) -> None:
+    def __init__(
+        self, venv: VecEnv, reward: RewardSource, check_spaces: bool = True, shaped: bool = False
+    ) -> None:
         if isinstance(venv, VecNormalize):
             raise ValueError(
                 "LearnedRewardVecEnvWrapper got a VecNormalize: the reward needs original "
@@ -32,6 +29,7 @@ class LearnedRewardVecEnvWrapper(VecEnvWrapper):
         self.reward = resolve_reward(reward)
         if check_spaces:
             check_reward_fits(self.reward, venv.observation_space, venv.action_space)
+        self.shaped = shaped
         self._obs: np.ndarray | None = None
         self._actions: np.ndarray | None = None
 
@@ -50,13 +48,15 @@ class LearnedRewardVecEnvWrapper(VecEnvWrapper):
         if self._obs is None:
             raise RuntimeError("call reset() before step()")
         acts = None if self.reward.state_only else self._actions
-        rewards = self.reward.g(self._obs, acts).astype(np.float32).reshape(-1)
-        checked_rewards(rewards, self._obs)
-        absorbing = self.reward.absorbing_value
-        for i, (info, env_reward) in enumerate(zip(infos, env_rewards, strict=True)):
+        truncated = [info.get("TimeLimit.truncated", False) for info in infos]
+        terminated = np.asarray(dones, dtype=bool) & ~np.asarray(truncated, dtype=bool)
+        next_obs = np.array(obs, copy=True) if self.shaped else None
+        for i in np.flatnonzero(dones) if self.shaped else ():
+            # The true s' of a finished episode, not the next episode's start.
+            next_obs[i] = infos[i].get("terminal_observation", next_obs[i])  # type: ignore[index]
+        rewards = step_rewards(self.reward, self._obs, acts, next_obs, terminated, self.shaped)
+        for info, env_reward in zip(infos, env_rewards, strict=True):
             info["env_reward"] = float(env_reward)
-            if dones[i] and not info.get("TimeLimit.truncated", False):
-                rewards[i] += absorbing
         # Auto-reset already replaced finished envs' obs with the next episode's first one.
         self._obs = np.asarray(obs)
-        return obs, rewards, dones, infos
+        return obs, rewards.astype(np.float32), dones, infos

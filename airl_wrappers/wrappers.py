@@ -33,6 +33,27 @@ def checked_rewards(rewards: np.ndarray, obs: np.ndarray) -> np.ndarray:
     return rewards
 
 
+def step_rewards(
+    reward: LearnedReward,
+    obs: np.ndarray,
+    acts: np.ndarray | None,
+    next_obs: np.ndarray | None,
+    terminated: np.ndarray,
+    shaped: bool = False,
+) -> np.ndarray:
+    """The wrappers' reward of a batch of steps: g(s[, a]), or with ``shaped`` f of Eq. (4),
+    g + γ·h(s′) − h(s) with h(s′) zeroed at a true termination; plus the absorbing-state
+    value at a true termination. ``next_obs`` is needed only when ``shaped``."""
+    terminated = np.asarray(terminated, dtype=bool).reshape(-1)
+    learned = np.asarray(reward.g(obs, acts), dtype=np.float64).reshape(-1)
+    if shaped:
+        assert next_obs is not None, "a shaped reward needs the next observations"
+        keep = np.where(terminated, 0.0, reward.gamma)
+        learned = learned + keep * reward.h(next_obs).reshape(-1) - reward.h(obs).reshape(-1)
+    learned = learned + np.where(terminated, reward.absorbing_value, 0.0)
+    return checked_rewards(learned, obs)
+
+
 def check_reward_fits(reward: LearnedReward, observation_space: Any, action_space: Any) -> None:
     """Raise `SpaceMismatchError` if the env's spaces are not the reward's."""
     check_spaces_match(
@@ -52,16 +73,32 @@ class LearnedRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCons
     the absorbing state would have paid had the episode gone on in it. The environment's own
     reward stays available as ``info["env_reward"]``. Episode ends are unchanged. Apply it to
     the raw environment, below any observation normalisation.
+
+    Args:
+        env: the environment to train on, with the spaces the reward was learned on.
+        reward: a reward file's path or a loaded `LearnedReward`.
+        check_spaces: raise if the env's spaces are not the reward's.
+        shaped: pay f = g(s) + γ·h(s′) − h(s) of Eq. (4) instead of g: g plus a
+            potential-based shaping term, which leaves g's optimal policy unchanged under any
+            dynamics (Ng et al., 1999) when the learner discounts by the reward's γ, and gives
+            a fresh learner h's dense guidance from the training env. See docs/results.md for
+            where it helps.
     """
 
     def __init__(
-        self, env: gym.Env[Any, Any], reward: RewardSource, check_spaces: bool = True
+        self,
+        env: gym.Env[Any, Any],
+        reward: RewardSource,
+        check_spaces: bool = True,
+        shaped: bool = False,
     ) -> None:
         gym.utils.RecordConstructorArgs.__init__(
             self,
             reward=reward if not isinstance(reward, LearnedReward) else "<LearnedReward>",
             check_spaces=check_spaces,
+            shaped=shaped,
         )
+        self.shaped = shaped
         gym.Wrapper.__init__(self, env)
         self.reward = resolve_reward(reward)
         if check_spaces:
@@ -80,10 +117,9 @@ class LearnedRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCons
             raise gym.error.ResetNeeded("call reset() before step()")
         obs, env_reward, terminated, truncated, info = self.env.step(action)
         acts = None if self.reward.state_only else np.asarray(action)[None]
-        obs_row = np.asarray(self._obs)[None]
-        learned = float(checked_rewards(self.reward.g(obs_row, acts), obs_row)[0])
-        if terminated:
-            learned += self.reward.absorbing_value
+        obs_row, next_row = np.asarray(self._obs)[None], np.asarray(obs)[None]
+        ended = np.array([terminated])
+        learned = float(step_rewards(self.reward, obs_row, acts, next_row, ended, self.shaped)[0])
         self._obs = obs
         info["env_reward"] = env_reward
         return obs, learned, terminated, truncated, info

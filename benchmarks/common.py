@@ -184,6 +184,7 @@ class Phase:
     normalize: bool = False  # VecNormalize observations (never rewards: AIRL replaces them)
     airl: dict[str, Any] | None = None  # AIRLCallback keyword arguments
     reward: Path | None = None  # train on LearnedRewardWrapper(env, reward)
+    shaped: bool = False  # with reward: pay f = g + γ·h(s') − h(s) instead of g
     reward_out: Path | None = None  # with airl: save the learned reward here when done
     checkpoints: int = 10
     progress: bool = True
@@ -296,7 +297,7 @@ def train_phase(directory: Path, phase: Phase, seed: int) -> Trained:
         n_envs=phase.n_envs,
         seed=seed + done,  # a resumed run does not replay the first run's starts
         wrapper_class=wrapper,
-        wrapper_kwargs={"reward": str(phase.reward)} if wrapper else None,
+        wrapper_kwargs={"reward": str(phase.reward), "shaped": phase.shaped} if wrapper else None,
     )
     if phase.normalize:
         env = VecNormalize(env, norm_reward=False)

@@ -19,6 +19,7 @@ import sys
 
 import torch
 
+from airl_wrappers import snapshot_path
 from airl_wrappers.data import demos_path, manifest
 from benchmarks.common import (
     Phase,
@@ -42,8 +43,26 @@ def main(argv: list[str] | None = None) -> int:
         "--first-seed", type=int, default=0, help="seeds FIRST..FIRST+N-1 (selection runs: 10)"
     )
     parser.add_argument("--steps", type=positive_int, default=500_000, help="each phase")
+    parser.add_argument(
+        "--reopt-shaped",
+        action="store_true",
+        help="re-optimise f = g + γ·h(s') − h(s) (LearnedRewardWrapper(shaped=True)), not g",
+    )
+    parser.add_argument(
+        "--snapshot-every",
+        type=positive_int,
+        help="also save the reward every N rounds (reward-roundNNNNN.airl beside reward.airl)",
+    )
+    parser.add_argument(
+        "--reopt-round",
+        type=positive_int,
+        help="re-optimise the reward snapshot of this round, not the final reward "
+        "(a multiple of --snapshot-every)",
+    )
     add_common_flags(parser)
     args = parser.parse_args(argv)
+    if args.reopt_round and (not args.snapshot_every or args.reopt_round % args.snapshot_every):
+        parser.error("--reopt-round needs a --snapshot-every that divides it")
     demos, ref = demos_path(args.env), manifest()[args.env]
     torch.set_num_threads(args.threads)
     # Flags given override a package default (and are part of the settings); none is the point.
@@ -54,9 +73,13 @@ def main(argv: list[str] | None = None) -> int:
     settings |= {"package_defaults": package_defaults()}
     settings |= {"overrides": overrides} if overrides else {}
     settings |= {"first_seed": args.first_seed} if args.first_seed else {}
+    settings |= {"reopt_shaped": True} if args.reopt_shaped else {}
+    settings |= {"reopt_round": args.reopt_round} if args.reopt_round else {}
     name = f"defaults_{args.env.replace('/', '__')}"
     tag = "".join(f"_{key}-{value}" for key, value in overrides.items()).replace(" ", "")
     tag += f"_seeds{args.first_seed}+" if args.first_seed else ""
+    tag += "_reopt-shaped" if args.reopt_shaped else ""
+    tag += f"_reopt-round{args.reopt_round}" if args.reopt_round else ""
     grid = Grid(args.workdir, name, settings, name + tag)
     common = {"n_envs": 1, "trpo": {}, "checkpoints": args.checkpoints}
     common |= {"progress": not args.no_progress}
@@ -65,10 +88,15 @@ def main(argv: list[str] | None = None) -> int:
         seed = args.first_seed + index
         root = grid.workdir / "airl" / f"seed{seed}"
         kwargs = {"demonstrations": str(demos), "seed": seed} | overrides
+        if args.snapshot_every:  # saving changes nothing the run computes: not a setting
+            kwargs |= {"save_reward_every": args.snapshot_every}
+            kwargs |= {"save_reward_path": str(root / "reward.airl")}
         phase = Phase(args.env, args.steps, airl=kwargs, reward_out=root / "reward.airl", **common)
         policy = train_phase(root / "irl", phase, seed)
         mean, std = true_return(policy, args.env, args.eval_episodes, seed)
-        phase = Phase(args.env, args.steps, reward=root / "reward.airl", **common)
+        reward = root / "reward.airl"
+        reward = snapshot_path(reward, args.reopt_round) if args.reopt_round else reward
+        phase = Phase(args.env, args.steps, reward=reward, shaped=args.reopt_shaped, **common)
         reopt = train_phase(root / "reopt", phase, seed + 1)  # a fresh policy, another seed
         reopt_mean, reopt_std = true_return(reopt, args.env, args.eval_episodes, seed)
         return {"return": mean, "return_std": std, "steps": args.steps, "seed": seed} | {

@@ -110,6 +110,12 @@ SETTINGS: dict[str, dict[str, Any]] = {
     | {"log_pi": "clipped", "replay": "reservoir"},
     # ... and its candidate E3: the defaults with App. D's alpha = 0.1.
     "chosen-g-bounds-alpha0.1": CHOSEN_G_BOUNDS | {"entropy_weight": 0.1},
+    # Session 9's E6: the defaults' final rewards (alpha = 0.1), re-optimised as f, not g.
+    "alpha0.1-shaped": {"snapshot_of": "chosen-g-bounds-alpha0.1", "round": None}
+    | {"reopt_shaped": True},
+    # ... and E4: the defaults with the reservoir replay.
+    "chosen-g-bounds-alpha0.1-reservoir": CHOSEN_G_BOUNDS
+    | {"entropy_weight": 0.1, "replay": "reservoir"},
 }
 
 
@@ -148,7 +154,8 @@ def make_methods(args: argparse.Namespace, workdir: Path) -> dict[str, Any]:
                 policy = train_phase(root / "irl", phase, seed)
             returns = {}
             for maze, env_id in VALIDATION.items():
-                phase = Phase(env_id, args.reopt_steps, reward=reward, **common)
+                shaped = setting.get("reopt_shaped", False)
+                phase = Phase(env_id, args.reopt_steps, reward=reward, shaped=shaped, **common)
                 if setting.get("reopt_algo", "trpo") != "trpo":  # that learner's own defaults
                     phase = replace(phase, algo=setting["reopt_algo"], n_envs=1, trpo={})
                 trained = train_phase(root / f"reopt-{maze}", phase, seed + 1)

@@ -86,19 +86,22 @@ def test_passes_check_env_and_works_in_make_vec_env(pendulum_reward: Path) -> No
     assert rewards.shape == (2,) and all("env_reward" in i for i in infos)
 
 
-def test_vec_wrapper_matches_per_env_wrapper(pendulum_reward: Path) -> None:
+@pytest.mark.parametrize("shaped", [False, True])
+def test_vec_wrapper_matches_per_env_wrapper(pendulum_reward: Path, shaped: bool) -> None:
     def fns(wrapped: bool) -> list:  # type: ignore[type-arg]
         def make(i: int):  # type: ignore[no-untyped-def]
             def thunk() -> gym.Env:  # type: ignore[type-arg]
                 env = gym.make("Pendulum-v1", max_episode_steps=7)
-                return LearnedRewardWrapper(env, pendulum_reward) if wrapped else env
+                return LearnedRewardWrapper(env, pendulum_reward, shaped=shaped) if wrapped else env
 
             return thunk
 
         return [make(i) for i in range(3)]
 
+    # At the auto-reset the batched wrapper must take h(s') of the terminal observation, which
+    # the per-env wrapper sees directly.
     single = DummyVecEnv(fns(True))
-    batched = LearnedRewardVecEnvWrapper(DummyVecEnv(fns(False)), pendulum_reward)
+    batched = LearnedRewardVecEnvWrapper(DummyVecEnv(fns(False)), pendulum_reward, shaped=shaped)
     single.seed(5)
     batched.seed(5)
     single.reset()
@@ -164,3 +167,43 @@ def test_a_true_termination_earns_the_absorbing_tail_and_a_time_limit_does_not(
             _, r_vec, _, _ = venv.step(np.array([1]))
             vec_rewards.append(float(r_vec[0]))
         assert vec_rewards == pytest.approx(rewards)
+
+
+def shaped_reward_file(path: Path) -> Path:
+    """CartPole: g = 1, h(s) = 2·θ + 0.5 (θ the pole angle), γ = 0.9, r_abs = −2."""
+    env = gym.make("CartPole-v1")
+    config = RewardNetConfig(4, 2, state_only=True, gamma=0.9, h_hidden=(), absorbing=True)
+    net = RewardNet(config)
+    with torch.no_grad():
+        for p in net.parameters():
+            p.zero_()
+        net.g_net[-1].bias.fill_(1.0)  # type: ignore[union-attr]
+        net.h_net[-1].weight[0, 2] = 2.0  # type: ignore[index]
+        net.h_net[-1].bias.fill_(0.5)  # type: ignore[union-attr]
+        assert net.absorbing_logit is not None
+        net.absorbing_logit.fill_(-2.0)
+    return save_reward_file(path, net, env.observation_space, env.action_space)
+
+
+def test_shaped_reward_is_f_with_h_zeroed_only_at_a_true_termination(tmp_path: Path) -> None:
+    path = shaped_reward_file(tmp_path / "shaped.airl")
+    for limit in (500, 5):  # falls under a constant push (terminates), or truncated at 5
+        env = LearnedRewardWrapper(
+            gym.make("CartPole-v1", max_episode_steps=limit), path, shaped=True
+        )
+        obs, _ = env.reset(seed=0)
+        rewards, expected, terminated, truncated = [], [], False, False
+        while not (terminated or truncated):
+            next_obs, r, terminated, truncated, _ = env.step(1)
+            h, h_next = 2.0 * obs[2] + 0.5, 2.0 * next_obs[2] + 0.5
+            tail = -18.0 if terminated else 0.0  # 0.9·(−2) / (1 − 0.9)
+            expected.append(1.0 + (0.0 if terminated else 0.9 * h_next) - h + tail)
+            rewards.append(r)
+            obs = next_obs
+        assert terminated == (limit == 500) and truncated == (limit == 5)
+        assert rewards == pytest.approx(expected, abs=1e-5)
+        # Unshaped, the same steps pay g = 1 (and the tail at the termination) only.
+        plain = LearnedRewardWrapper(gym.make("CartPole-v1", max_episode_steps=limit), path)
+        plain.reset(seed=0)
+        first = plain.step(1)[1]
+        assert first == pytest.approx(1.0) and rewards[0] != pytest.approx(1.0)
