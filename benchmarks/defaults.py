@@ -59,6 +59,10 @@ def main(argv: list[str] | None = None) -> int:
         help="re-optimise the reward snapshot of this round, not the final reward "
         "(a multiple of --snapshot-every)",
     )
+    parser.add_argument(
+        "--reopt-algo", choices=("trpo", "sac"), default="trpo", help="the re-optimising learner"
+    )
+    parser.add_argument("--reopt-steps", type=positive_int, help="re-optimisation steps (--steps)")
     add_common_flags(parser)
     args = parser.parse_args(argv)
     if args.reopt_round and (not args.snapshot_every or args.reopt_round % args.snapshot_every):
@@ -75,11 +79,15 @@ def main(argv: list[str] | None = None) -> int:
     settings |= {"first_seed": args.first_seed} if args.first_seed else {}
     settings |= {"reopt_shaped": True} if args.reopt_shaped else {}
     settings |= {"reopt_round": args.reopt_round} if args.reopt_round else {}
+    settings |= {"reopt_algo": args.reopt_algo} if args.reopt_algo != "trpo" else {}
+    settings |= {"reopt_steps": args.reopt_steps} if args.reopt_steps else {}
     name = f"defaults_{args.env.replace('/', '__')}"
     tag = "".join(f"_{key}-{value}" for key, value in overrides.items()).replace(" ", "")
     tag += f"_seeds{args.first_seed}+" if args.first_seed else ""
     tag += "_reopt-shaped" if args.reopt_shaped else ""
     tag += f"_reopt-round{args.reopt_round}" if args.reopt_round else ""
+    tag += f"_reopt-{args.reopt_algo}" if args.reopt_algo != "trpo" else ""
+    tag += f"_reopt-steps{args.reopt_steps}" if args.reopt_steps else ""
     grid = Grid(args.workdir, name, settings, name + tag)
     common = {"n_envs": 1, "trpo": {}, "checkpoints": args.checkpoints}
     common |= {"progress": not args.no_progress}
@@ -96,7 +104,9 @@ def main(argv: list[str] | None = None) -> int:
         mean, std = true_return(policy, args.env, args.eval_episodes, seed)
         reward = root / "reward.airl"
         reward = snapshot_path(reward, args.reopt_round) if args.reopt_round else reward
-        phase = Phase(args.env, args.steps, reward=reward, shaped=args.reopt_shaped, **common)
+        steps = args.reopt_steps or args.steps
+        phase = Phase(args.env, steps, reward=reward, shaped=args.reopt_shaped, **common)
+        phase.algo = args.reopt_algo  # with SAC, that learner's own defaults (trpo={} is none)
         reopt = train_phase(root / "reopt", phase, seed + 1)  # a fresh policy, another seed
         reopt_mean, reopt_std = true_return(reopt, args.env, args.eval_episodes, seed)
         return {"return": mean, "return_std": std, "steps": args.steps, "seed": seed} | {
