@@ -113,6 +113,11 @@ SETTINGS: dict[str, dict[str, Any]] = {
     # Session 9's E6: the defaults' final rewards (alpha = 0.1), re-optimised as f, not g.
     "alpha0.1-shaped": {"snapshot_of": "chosen-g-bounds-alpha0.1", "round": None}
     | {"reopt_shaped": True},
+    # ... E5: their round-25 snapshots (51k steps), re-optimised as g by TRPO.
+    "alpha0.1-r25": {"snapshot_of": "chosen-g-bounds-alpha0.1", "round": 25},
+    # ... E7: their final rewards, re-optimised by SB3's default SAC for 30k steps a maze.
+    "alpha0.1-sac30k": {"snapshot_of": "chosen-g-bounds-alpha0.1", "round": None}
+    | {"reopt_algo": "sac", "reopt_steps": 30_000},
     # ... and E4: the defaults with the reservoir replay.
     "chosen-g-bounds-alpha0.1-reservoir": CHOSEN_G_BOUNDS
     | {"entropy_weight": 0.1, "replay": "reservoir"},
@@ -155,7 +160,8 @@ def make_methods(args: argparse.Namespace, workdir: Path) -> dict[str, Any]:
             returns = {}
             for maze, env_id in VALIDATION.items():
                 shaped = setting.get("reopt_shaped", False)
-                phase = Phase(env_id, args.reopt_steps, reward=reward, shaped=shaped, **common)
+                steps = setting.get("reopt_steps", args.reopt_steps)
+                phase = Phase(env_id, steps, reward=reward, shaped=shaped, **common)
                 if setting.get("reopt_algo", "trpo") != "trpo":  # that learner's own defaults
                     phase = replace(phase, algo=setting["reopt_algo"], n_envs=1, trpo={})
                 trained = train_phase(root / f"reopt-{maze}", phase, seed + 1)
