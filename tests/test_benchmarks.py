@@ -25,6 +25,7 @@ from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
 from benchmarks import (
     absorbing_probe,
+    defaults,
     imitation,
     maze_figure,
     tables,
@@ -182,6 +183,27 @@ def test_sac_re_optimises_a_learned_reward_and_refuses_the_callback(tmp_path: Pa
     airl = {"demonstrations": str(demos_path("Pendulum-v1"))}
     with pytest.raises(ValueError, match="on-policy learners only, not sac"):
         train_phase(tmp_path / "run2", replace(phase, airl=airl, reward=None), seed=0)
+
+
+@pytest.mark.slow
+def test_defaults_re_optimise_a_snapshot_with_sac_when_asked(tmp_path: Path, capsys: Any) -> None:
+    argv = ["--steps", "2048", "--snapshot-every", "1", "--reopt-round", "1"]
+    argv += ["--reopt-algo", "sac", "--reopt-steps", "120", "--eval-episodes", "1"]
+    argv += ["--no-progress", "--seeds", "1", "--out", str(tmp_path / "out")]
+    assert defaults.main([*argv, "--workdir", str(tmp_path / "work")]) == 0
+    root = tmp_path / "work" / "airl" / "seed0"
+    assert (root / "reward-round00001.airl").is_file()  # the snapshot the flags name
+    from stable_baselines3 import SAC
+
+    model = SAC.load(root / "reopt" / "model.zip", device="cpu")
+    assert model.num_timesteps == 120
+    settings = json.loads((tmp_path / "work" / "settings.json").read_text())
+    assert settings["reopt_round"] == 1 and settings["reopt_algo"] == "sac"
+    assert settings["reopt_steps"] == 120
+    with pytest.raises(SystemExit) as exit_info:  # a round no snapshot is saved at
+        defaults.main(["--snapshot-every", "2", "--reopt-round", "3"])
+    assert exit_info.value.code == 2
+    assert "--snapshot-every that divides it" in capsys.readouterr().err
 
 
 def check_outputs(out: Path, name: str, methods: set[str]) -> dict[str, Any]:
