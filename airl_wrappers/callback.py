@@ -72,7 +72,7 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
             Pendulum (selection seeds 10, 11) an AIRL policy at 0.99 and 0.96 of the expert
             against −0.38 and −0.36 with 1, whose free bonus under clipping blows the
             policy's std up; its reward re-optimised to 0.93 and 0.07 (with 1: 0.95, 0.73),
-            and on the target seeds 0–2 to 0.34 (policy 0.97).
+            and on the target seeds 0–2 to 0.34 by TRPO, 0.98 by SAC (policy 0.97).
         log_pi: which log π(a|s) the entropy bonus and the discriminator use for Box actions
             of a Gaussian policy. ``"clipped"``: of the action the env executed, under the
             Gaussian clipped to the bounds (a point mass on each bound), so a policy cannot

@@ -139,10 +139,11 @@ def main() -> None:
     if scores["re-optimised on learned reward"] < 0.9:
         # Say plainly what the numbers mean rather than leave a user to find it in the FAQ.
         print(
-            "  The fresh learner did not reach the expert on this reward. Re-optimising a "
-            "Pendulum reward\n  from scratch is the package's known open problem: with the "
-            "package defaults in SB3's\n  default TRPO it reached 0.9 of the expert on 2 of 5 "
-            "seeds measured (docs/results.md)."
+            "  The fresh learner did not reach the expert on this reward. A fresh TRPO often "
+            "stalls on\n  Pendulum rewards (2 of 5 seeds measured reached 0.9); SB3's default "
+            "SAC re-optimised\n  all five, in 20k steps (docs/faq.md). Try:\n"
+            f"  airl-wrappers transfer {reward_path} {ENV_ID} --algo sac --steps 20000 "
+            f"--out {args.out / 'sac'}"
         )
 
 
