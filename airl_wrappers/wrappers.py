@@ -80,9 +80,9 @@ class LearnedRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCons
         check_spaces: raise if the env's spaces are not the reward's.
         shaped: pay f = g(s) + γ·h(s′) − h(s) of Eq. (4) instead of g: g plus a
             potential-based shaping term, which leaves g's optimal policy unchanged under any
-            dynamics (Ng et al., 1999) when the learner discounts by the reward's γ, and gives
-            a fresh learner h's dense guidance from the training env. See docs/results.md for
-            where it helps.
+            dynamics (Ng et al., 1999) when the learner discounts by the reward's γ. On
+            Pendulum it did not help a fresh TRPO (0.92 and 0.00 of the expert against g's
+            0.93 and 0.07; docs/results.md, session 9), so the default stays g.
     """
 
     def __init__(
