@@ -226,6 +226,21 @@ class LearnedReward:
             out = self.net.h(o).numpy()
         return out[0] if single else out
 
+    def f(
+        self,
+        obs: np.ndarray,
+        acts: np.ndarray | None,
+        next_obs: np.ndarray,
+        terminated: np.ndarray,
+    ) -> np.ndarray:
+        """f(s, a, s′) of Eq. (4): g plus γ·h(s′) − h(s), with h(s′) zeroed where terminated."""
+        o, single = self._obs(obs)
+        o_next, _ = self._obs(next_obs)
+        done = torch.as_tensor(np.asarray(terminated, dtype=np.float32).reshape(-1))
+        with torch.no_grad():
+            out = self.net.f(o, self._acts(acts, len(o)), o_next, done).numpy()
+        return out[0] if single else out
+
     def __call__(
         self, obs: np.ndarray, acts: np.ndarray | None = None, next_obs: np.ndarray | None = None
     ) -> np.ndarray:

@@ -50,10 +50,11 @@ class LearnedRewardVecEnvWrapper(VecEnvWrapper):
         acts = None if self.reward.state_only else self._actions
         truncated = [info.get("TimeLimit.truncated", False) for info in infos]
         terminated = np.asarray(dones, dtype=bool) & ~np.asarray(truncated, dtype=bool)
-        next_obs = np.array(obs, copy=True) if self.shaped else None
-        for i in np.flatnonzero(dones) if self.shaped else ():
-            # The true s' of a finished episode, not the next episode's start.
-            next_obs[i] = infos[i].get("terminal_observation", next_obs[i])  # type: ignore[index]
+        next_obs = None
+        if self.shaped:
+            next_obs = np.array(obs, copy=True)
+            for i in np.flatnonzero(dones):  # s' of a finished episode, not the next start
+                next_obs[i] = infos[i].get("terminal_observation", next_obs[i])
         rewards = step_rewards(self.reward, self._obs, acts, next_obs, terminated, self.shaped)
         for info, env_reward in zip(infos, env_rewards, strict=True):
             info["env_reward"] = float(env_reward)

@@ -45,12 +45,14 @@ def step_rewards(
     g + γ·h(s′) − h(s) with h(s′) zeroed at a true termination; plus the absorbing-state
     value at a true termination. ``next_obs`` is needed only when ``shaped``."""
     terminated = np.asarray(terminated, dtype=bool).reshape(-1)
-    learned = np.asarray(reward.g(obs, acts), dtype=np.float64).reshape(-1)
     if shaped:
         assert next_obs is not None, "a shaped reward needs the next observations"
-        keep = np.where(terminated, 0.0, reward.gamma)
-        learned = learned + keep * reward.h(next_obs).reshape(-1) - reward.h(obs).reshape(-1)
-    learned = learned + np.where(terminated, reward.absorbing_value, 0.0)
+        values = reward.f(obs, acts, next_obs, terminated)
+    else:
+        values = reward.g(obs, acts)
+    learned = np.asarray(values, dtype=np.float64).reshape(-1)
+    if terminated.any():  # the absorbing value is a forward pass: only where it is paid
+        learned = learned + np.where(terminated, reward.absorbing_value, 0.0)
     return checked_rewards(learned, obs)
 
 

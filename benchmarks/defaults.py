@@ -105,8 +105,10 @@ def main(argv: list[str] | None = None) -> int:
         reward = root / "reward.airl"
         reward = snapshot_path(reward, args.reopt_round) if args.reopt_round else reward
         steps = args.reopt_steps or args.steps
-        phase = Phase(args.env, steps, reward=reward, shaped=args.reopt_shaped, **common)
-        phase.algo = args.reopt_algo  # with SAC, that learner's own defaults (trpo={} is none)
+        # With SAC, that learner's own defaults (common's trpo={} sets none).
+        phase = Phase(
+            args.env, steps, reward=reward, shaped=args.reopt_shaped, algo=args.reopt_algo, **common
+        )
         reopt = train_phase(root / "reopt", phase, seed + 1)  # a fresh policy, another seed
         reopt_mean, reopt_std = true_return(reopt, args.env, args.eval_episodes, seed)
         return {"return": mean, "return_std": std, "steps": args.steps, "seed": seed} | {
