@@ -5,6 +5,7 @@ Plain torch: log π(a|s) arrives as a tensor, computed by whoever owns the polic
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import torch
@@ -78,6 +79,16 @@ def interpolate(expert: Batch, policy: Batch, generator: torch.Generator | None)
     )
 
 
+def adam(params: Iterable[torch.nn.Parameter], lr: float, weight_decay: float) -> torch.optim.Adam:
+    """Adam, fused into one kernel where this torch and device have it: the same update, and
+    on these small networks a per-parameter loop of small ops is about a quarter of a step."""
+    params = list(params)
+    try:
+        return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, fused=True)
+    except RuntimeError:  # torch < 2.4 on CPU, or a device without the fused kernel
+        return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay)
+
+
 class DiscriminatorTrainer:
     """Adam on the logistic loss of the AIRL discriminator (or of GAIL's D(s, a)).
 
@@ -96,7 +107,7 @@ class DiscriminatorTrainer:
         generator: torch.Generator | None = None,
     ):
         self.reward_net = reward_net
-        self.optimizer = torch.optim.Adam(reward_net.parameters(), lr=lr, weight_decay=weight_decay)
+        self.optimizer = adam(reward_net.parameters(), lr, weight_decay)
         self.grad_penalty = float(grad_penalty)
         self.generator = generator
 

@@ -26,52 +26,73 @@ class RolloutRecorder:
         vec_normalize: VecNormalize | None,
     ) -> None:
         self.vec_normalize = vec_normalize
-        self.obs = np.zeros((n_steps, n_envs, obs_dim), np.float32)
-        self.next_obs = np.zeros((n_steps, n_envs, obs_dim), np.float32)
-        self.terminated = np.zeros((n_steps, n_envs), np.float32)
+        # Per step only what the VecEnv returned is copied (the new observation, the executed
+        # action, the reward): a step's s is the previous step's return, and episode ends are
+        # patched in afterwards, since the per-step numpy calls are a measurable share of the
+        # callback's cost.
+        self.returned = np.zeros((n_steps, n_envs, obs_dim), np.float32)
         self.acts = np.zeros((n_steps, n_envs, *act_shape), np.float32)
         self.env_rewards = np.zeros((n_steps, n_envs), np.float32)
-        # Steps of each env's current episode, across rollouts, and at each termination the
-        # length of the episode it ended (for absorbing states' weights).
-        self.episode_steps = np.zeros(n_envs, np.int64)
+        self.terminated = np.zeros((n_steps, n_envs), np.float32)
+        self._ends: list[tuple[int, int, np.ndarray]] = []  # (step, env, terminal obs)
+        # The step (counted across rollouts) at which each env's current episode began, and
+        # at each termination the length of the episode it ended (for absorbing states).
+        self._steps_so_far = 0
+        self._episode_start = np.zeros(n_envs, np.int64)
         self.terminated_lengths: list[int] = []
         self.t = 0
-        self._current = np.zeros((n_envs, obs_dim), np.float32)
+        self._first = np.zeros((n_envs, obs_dim), np.float32)
 
     def original(self, obs: np.ndarray) -> np.ndarray:
         """Observations as the environment emitted them (before VecNormalize)."""
         raw = obs if self.vec_normalize is None else self.vec_normalize.unnormalize_obs(obs)
         return np.asarray(raw, np.float32).reshape(len(obs), -1)
 
+    @property
+    def obs(self) -> np.ndarray:
+        """s of each recorded step, shape (n_steps, n_envs, obs_dim)."""
+        return np.concatenate([self._first[None], self.returned[:-1]])
+
+    @property
+    def next_obs(self) -> np.ndarray:
+        """s' of each recorded step: at an episode end the terminal observation."""
+        next_obs = self.returned.copy()
+        for t, i, terminal in self._ends:
+            next_obs[t, i] = terminal
+        return next_obs
+
     def start(self, last_obs: Any) -> None:
         """Begin a rollout from the algorithm's ``_last_obs``."""
         self.t = 0
         self.terminated_lengths = []
+        self._ends = []
+        self.terminated[:] = 0.0
         raw = last_obs if self.vec_normalize is None else self.vec_normalize.get_original_obs()
         if not isinstance(raw, np.ndarray):
             raise TypeError("AIRLCallback does not support dict observations")
-        self._current = np.asarray(raw, np.float32).reshape(len(self._current), -1).copy()
+        self._first = np.asarray(raw, np.float32).reshape(len(self._first), -1).copy()
 
     def step(self, locals_: dict[str, Any]) -> bool:
         """Record one VecEnv step from SB3's ``locals``; True if an episode truly terminated."""
-        t, infos, dones = self.t, locals_["infos"], locals_["dones"]
+        t, dones = self.t, locals_["dones"]
         if self.vec_normalize is not None:
-            new_obs = np.asarray(self.vec_normalize.get_original_obs(), np.float32)
+            new_obs = self.vec_normalize.get_original_obs()
         else:
-            new_obs = np.asarray(locals_["new_obs"], np.float32)
-        new_obs = new_obs.reshape(len(dones), -1)
-        self.obs[t] = self._current
-        self.next_obs[t] = new_obs
-        self.terminated[t] = 0.0
-        self.episode_steps += 1
-        for i in np.flatnonzero(dones):
-            self.next_obs[t, i] = self.original(infos[i]["terminal_observation"][None])[0]
-            if not infos[i].get("TimeLimit.truncated", False):
-                self.terminated[t, i] = 1.0
-                self.terminated_lengths.append(int(self.episode_steps[i]))
-            self.episode_steps[i] = 0
+            new_obs = locals_["new_obs"]
+        self.returned[t] = new_obs.reshape(len(dones), -1)
         self.acts[t] = locals_["clipped_actions"]
         self.env_rewards[t] = locals_["rewards"]
-        self._current = new_obs
+        self._steps_so_far += 1
+        any_terminated = False
+        if dones.any():
+            infos = locals_["infos"]
+            for i in np.flatnonzero(dones):
+                terminal = self.original(infos[i]["terminal_observation"][None])[0]
+                self._ends.append((t, int(i), terminal))
+                if not infos[i].get("TimeLimit.truncated", False):
+                    self.terminated[t, i] = 1.0
+                    self.terminated_lengths.append(self._steps_so_far - int(self._episode_start[i]))
+                    any_terminated = True
+                self._episode_start[i] = self._steps_so_far
         self.t += 1
-        return bool(self.terminated[t].any())
+        return any_terminated

@@ -121,6 +121,10 @@ SETTINGS: dict[str, dict[str, Any]] = {
     # ... and E4: the defaults with the reservoir replay.
     "chosen-g-bounds-alpha0.1-reservoir": CHOSEN_G_BOUNDS
     | {"entropy_weight": 0.1, "replay": "reservoir"},
+    # Session 10's D1: the defaults with a quarter of the discriminator budget (1 sample per
+    # env step: 8 x 256 a rollout), for the overhead target.
+    "alpha0.1-ratio1": CHOSEN_G_BOUNDS
+    | {"entropy_weight": 0.1, "disc_updates": None, "disc_sample_ratio": 1.0},
 }
 
 

@@ -5,6 +5,10 @@
 Each repeat runs both variants with the same seed and budget, alternating which goes first, and
 the script prints env-steps/s (median over repeats) and the ratio AIRL / plain. Demonstrations
 come from a random policy: the callback's cost does not depend on how good they are.
+
+``--variant '{"disc_sample_ratio": 1.0}'`` (repeatable) also times AIRLCallback with those
+keyword arguments, in the same repeats, so a candidate setting's ratio is measured beside the
+defaults' on the same machine state.
 """
 
 from __future__ import annotations
@@ -28,11 +32,13 @@ from airl_wrappers import AIRLCallback, collect_demonstrations
 from airl_wrappers._io import atomic_write_bytes
 
 
-def run(env_id: str, steps: int, seed: int, demos: Any | None) -> float:
-    """Env steps per second of one TRPO run (with AIRL when ``demos`` is given)."""
+def run(
+    env_id: str, steps: int, seed: int, demos: Any | None, kwargs: dict[str, Any] | None = None
+) -> float:
+    """Env steps per second of one TRPO run (with AIRL, given ``kwargs``, when ``demos`` is)."""
     env = make_vec_env(env_id, n_envs=1, seed=seed)
     model = TRPO("MlpPolicy", env, seed=seed)  # SB3 defaults: 2048 steps per update
-    callback = AIRLCallback(demos, seed=seed) if demos is not None else None
+    callback = AIRLCallback(demos, seed=seed, **(kwargs or {})) if demos is not None else None
     start = time.perf_counter()
     model.learn(steps, callback=callback)
     return steps / (time.perf_counter() - start)
@@ -52,31 +58,48 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", type=Path, help="also write the numbers here")
     parser.add_argument("--threads", type=int, default=1, help="torch threads, same for both")
+    parser.add_argument(
+        "--variant",
+        type=json.loads,
+        action="append",
+        default=[],
+        help="AIRLCallback keyword arguments as JSON, timed beside the defaults (repeatable)",
+    )
     args = parser.parse_args(argv)
     torch.set_num_threads(args.threads)
+    variants: dict[str, dict[str, Any] | None] = {"plain": None, "airl": {}}
+    variants |= {json.dumps(v, sort_keys=True): v for v in args.variant}
     results: dict[str, Any] = {}
     for env_id in args.env:
         demos = random_demos(env_id, args.seed)
         run(env_id, 2048, args.seed, demos)  # warm-up: imports, allocator, MuJoCo model load
-        plain: list[float] = []
-        airl: list[float] = []
+        runs: dict[str, list[float]] = {name: [] for name in variants}
         for r in range(args.repeats):
-            order = ["plain", "airl"] if r % 2 == 0 else ["airl", "plain"]
-            for mode in order:
-                sps = run(env_id, args.steps, args.seed + r, demos if mode == "airl" else None)
-                (plain if mode == "plain" else airl).append(sps)
-        p, a = float(np.median(plain)), float(np.median(airl))
+            order = list(variants) if r % 2 == 0 else list(reversed(variants))
+            for name in order:
+                kwargs = variants[name]
+                sps = run(
+                    env_id, args.steps, args.seed + r, demos if kwargs is not None else None, kwargs
+                )
+                runs[name].append(sps)
+        p, a = float(np.median(runs["plain"])), float(np.median(runs["airl"]))
         results[env_id] = {
             "plain_steps_per_s": p,
             "airl_steps_per_s": a,
             "ratio": a / p,
-            "plain_runs": plain,
-            "airl_runs": airl,
+            "plain_runs": runs["plain"],
+            "airl_runs": runs["airl"],
         }
-        print(
-            f"{env_id:16s} plain {p:8.0f} steps/s   AIRL {a:8.0f} steps/s   ratio {a / p:.3f}",
-            flush=True,
-        )
+        line = f"{env_id:16s} plain {p:8.0f} steps/s   AIRL {a:8.0f} steps/s   ratio {a / p:.3f}"
+        for name in list(variants)[2:]:
+            v = float(np.median(runs[name]))
+            results[env_id].setdefault("variants", {})[name] = {
+                "steps_per_s": v,
+                "ratio": v / p,
+                "runs": runs[name],
+            }
+            line += f"\n{'':16s} {name}: {v:8.0f} steps/s   ratio {v / p:.3f}"
+        print(line, flush=True)
     meta = {
         "threads": args.threads,
         "steps": args.steps,
