@@ -20,7 +20,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize, unwrap_vec_normalize
 
-from airl_wrappers.callback_rounds import DiscriminatorRounds
+from airl_wrappers.callback_rounds import DiscriminatorRounds, recompute_advantages
 from airl_wrappers.callback_state import CallbackState, snapshot_path
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import DiscriminatorTrainer
@@ -398,9 +398,7 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
         require_finite(reward, f"round {self.n_rounds + 1}: the relabelled reward", DIVERGED)
         bootstrap = buf.rewards - self.recorder.env_rewards
         buf.rewards[:] = reward + bootstrap
-        buf.compute_returns_and_advantage(
-            last_values=self.locals["values"], dones=self.locals["dones"]
-        )
+        recompute_advantages(buf, self.locals["values"], self.locals["dones"])
         return reward
 
     def _on_training_end(self) -> None:
