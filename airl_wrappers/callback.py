@@ -109,7 +109,8 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
             samples) the discriminator trains on per env step of the rollout:
             updates = max(1, round(ratio · rollout size / ``disc_batch_size``)). The default
             4 is 32 steps of 256 per 2,048-step rollout; 0.5 (16 of 64) scored 0.54 against
-            0.71 on the validation mazes.
+            0.71 on the validation mazes. 1 (8 of 256, a quarter of the cost) kept the
+            mazes (0.97) but its Pendulum rewards did not re-optimise with TRPO (−0.23).
         disc_batch_size: expert samples and policy samples per step (each).
         disc_lr: Adam learning rate of the discriminator.
         disc_weight_decay: L2 penalty on g and h, for smoother rewards far from the data.

@@ -3,8 +3,12 @@
     python -m benchmarks.overhead --env HalfCheetah-v5 Pendulum-v1 --steps 20480 --repeats 3
 
 Each repeat runs both variants with the same seed and budget, alternating which goes first, and
-the script prints env-steps/s (median over repeats) and the ratio AIRL / plain. Demonstrations
-come from a random policy: the callback's cost does not depend on how good they are.
+the script prints env-steps/s (median over repeats) and the ratio AIRL / plain, by wall clock
+and by the process's CPU time, and the median of each repeat's own ratio ("paired"). On a
+shared host whose speed drifts between runs (other tenants' load), the paired CPU-time ratio
+is the one least moved by the drift.
+Demonstrations come from a random policy: the callback's cost does not depend on how good
+they are.
 
 ``--variant '{"disc_sample_ratio": 1.0}'`` (repeatable) also times AIRLCallback with those
 keyword arguments, in the same repeats, so a candidate setting's ratio is measured beside the
@@ -34,14 +38,50 @@ from airl_wrappers._io import atomic_write_bytes
 
 def run(
     env_id: str, steps: int, seed: int, demos: Any | None, kwargs: dict[str, Any] | None = None
-) -> float:
-    """Env steps per second of one TRPO run (with AIRL, given ``kwargs``, when ``demos`` is)."""
+) -> tuple[float, float]:
+    """Env steps per second of wall clock and of CPU time, of one TRPO run (with AIRL, given
+    ``kwargs``, when ``demos`` is)."""
     env = make_vec_env(env_id, n_envs=1, seed=seed)
     model = TRPO("MlpPolicy", env, seed=seed)  # SB3 defaults: 2048 steps per update
     callback = AIRLCallback(demos, seed=seed, **(kwargs or {})) if demos is not None else None
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     model.learn(steps, callback=callback)
-    return steps / (time.perf_counter() - start)
+    return steps / (time.perf_counter() - start), steps / (time.process_time() - cpu)
+
+
+def paired(runs: list[tuple[float, float]], plain: list[tuple[float, float]], clock: int) -> float:
+    """The median over repeats of each repeat's own ratio to plain, by wall clock (0) or CPU
+    time (1): a drift in machine speed between repeats cancels within one."""
+    return float(np.median([r[clock] / p[clock] for r, p in zip(runs, plain, strict=True)]))
+
+
+def summarize(runs: dict[str, list[tuple[float, float]]]) -> dict[str, Any]:
+    """Medians over repeats and ratios to plain, by wall clock and CPU time, per variant."""
+    wall = {name: float(np.median([w for w, _ in rs])) for name, rs in runs.items()}
+    cpu = {name: float(np.median([c for _, c in rs])) for name, rs in runs.items()}
+    rows = {
+        name: {
+            "steps_per_s": wall[name],
+            "cpu_steps_per_s": cpu[name],
+            "ratio": wall[name] / wall["plain"],
+            "cpu_ratio": cpu[name] / cpu["plain"],
+            "paired_ratio": paired(rs, runs["plain"], 0),
+            "paired_cpu_ratio": paired(rs, runs["plain"], 1),
+            "runs": [w for w, _ in rs],
+            "cpu_runs": [c for _, c in rs],
+        }
+        for name, rs in runs.items()
+    }
+    airl = rows["airl"]
+    return {
+        "plain_steps_per_s": wall["plain"],
+        "airl_steps_per_s": wall["airl"],
+        "ratio": airl["ratio"],
+        "cpu_ratio": airl["cpu_ratio"],
+        "paired_ratio": airl["paired_ratio"],
+        "paired_cpu_ratio": airl["paired_cpu_ratio"],
+        "variants": rows,
+    }
 
 
 def random_demos(env_id: str, seed: int) -> Any:
@@ -73,32 +113,20 @@ def main(argv: list[str] | None = None) -> None:
     for env_id in args.env:
         demos = random_demos(env_id, args.seed)
         run(env_id, 2048, args.seed, demos)  # warm-up: imports, allocator, MuJoCo model load
-        runs: dict[str, list[float]] = {name: [] for name in variants}
+        runs: dict[str, list[tuple[float, float]]] = {name: [] for name in variants}
         for r in range(args.repeats):
             order = list(variants) if r % 2 == 0 else list(reversed(variants))
             for name in order:
                 kwargs = variants[name]
-                sps = run(
-                    env_id, args.steps, args.seed + r, demos if kwargs is not None else None, kwargs
-                )
-                runs[name].append(sps)
-        p, a = float(np.median(runs["plain"])), float(np.median(runs["airl"]))
-        results[env_id] = {
-            "plain_steps_per_s": p,
-            "airl_steps_per_s": a,
-            "ratio": a / p,
-            "plain_runs": runs["plain"],
-            "airl_runs": runs["airl"],
-        }
-        line = f"{env_id:16s} plain {p:8.0f} steps/s   AIRL {a:8.0f} steps/s   ratio {a / p:.3f}"
-        for name in list(variants)[2:]:
-            v = float(np.median(runs[name]))
-            results[env_id].setdefault("variants", {})[name] = {
-                "steps_per_s": v,
-                "ratio": v / p,
-                "runs": runs[name],
-            }
-            line += f"\n{'':16s} {name}: {v:8.0f} steps/s   ratio {v / p:.3f}"
+                with_demos = demos if kwargs is not None else None
+                runs[name].append(run(env_id, args.steps, args.seed + r, with_demos, kwargs))
+        results[env_id] = summarize(runs)
+        line = env_id
+        for name, row in results[env_id]["variants"].items():
+            wall, cpu = row["steps_per_s"], row["cpu_steps_per_s"]
+            line += f"\n  {name:28s} {wall:7.0f} steps/s (CPU {cpu:7.0f})"
+            line += f"   ratio {row['ratio']:.3f} (CPU {row['cpu_ratio']:.3f})"
+            line += f"   paired {row['paired_ratio']:.3f} (CPU {row['paired_cpu_ratio']:.3f})"
         print(line, flush=True)
     meta = {
         "threads": args.threads,

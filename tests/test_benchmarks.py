@@ -544,3 +544,28 @@ def test_pendulum_probe_finds_the_peak_of_a_g_that_is_cos_theta(tmp_path: Path) 
     net.g_net[0].weight.data.neg_()  # g = −cos θ: anticorrelated
     metrics = pendulum_probe.probe(net)
     assert metrics["r_all"] < -0.6 and abs(abs(metrics["peak_theta"]) - math.pi) < 0.1
+
+
+def test_overhead_ratios_by_hand() -> None:
+    from benchmarks.overhead import summarize
+
+    # (wall, CPU) steps/s per repeat; the second repeat ran on a machine twice as fast.
+    runs = {
+        "plain": [(100.0, 200.0), (200.0, 400.0)],
+        "airl": [(90.0, 190.0), (160.0, 360.0)],
+    }
+    out = summarize(runs)
+    assert out["ratio"] == pytest.approx(125.0 / 150.0)  # medians 125 / 150
+    assert out["cpu_ratio"] == pytest.approx(275.0 / 300.0)
+    assert out["paired_ratio"] == pytest.approx((0.9 + 0.8) / 2)
+    assert out["paired_cpu_ratio"] == pytest.approx((0.95 + 0.9) / 2)
+    assert out["variants"]["plain"]["paired_ratio"] == 1.0
+
+
+def test_disc_step_prints_a_time_per_setting(capsys: pytest.CaptureFixture[str]) -> None:
+    from benchmarks import disc_step
+
+    disc_step.main(["--obs-dim", "3", "--rows", "8", "16", "--steps", "2"])
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 2 and all(line.count(" ms") == 2 for line in lines)
+    assert "16 +    16 rows" in lines[1]

@@ -1,0 +1,73 @@
+"""RolloutRecorder by hand: s and s′ across episode ends, termination vs truncation, lengths."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from airl_wrappers.recorder import RolloutRecorder
+
+
+def step_locals(
+    new_obs: list[float], dones: list[bool], infos: list[dict[str, Any]], t: int
+) -> dict[str, Any]:
+    n = len(dones)
+    return {
+        "new_obs": np.array(new_obs, np.float32).reshape(n, 1),
+        "dones": np.array(dones),
+        "infos": infos,
+        "clipped_actions": np.full((n, 1), 0.1 * t, np.float32),
+        "rewards": np.full(n, float(t), np.float32),
+    }
+
+
+def terminal(obs: float, truncated: bool = False) -> dict[str, Any]:
+    return {"terminal_observation": np.array([obs], np.float32), "TimeLimit.truncated": truncated}
+
+
+def test_two_envs_through_a_termination_and_a_truncation() -> None:
+    # Observations count up per env (env 0: 0, 1, ...; env 1: 10, 11, ...); env 0 terminates
+    # on step 1 (terminal obs 2, reset to 100), env 1 is truncated on step 2 (terminal obs
+    # 13, reset to 200).
+    rec = RolloutRecorder(4, 2, 1, (1,), None)
+    rec.start(np.array([[0.0], [10.0]], np.float32))
+    steps = [
+        ([1.0, 11.0], [False, False], [{}, {}]),
+        ([100.0, 12.0], [True, False], [terminal(2.0), {}]),
+        ([101.0, 200.0], [False, True], [{}, terminal(13.0, truncated=True)]),
+        ([102.0, 201.0], [False, False], [{}, {}]),
+    ]
+    flags = [rec.step(step_locals(*s, t=t)) for t, s in enumerate(steps)]
+    assert flags == [False, True, False, False]
+    np.testing.assert_array_equal(rec.obs[..., 0], [[0, 10], [1, 11], [100, 12], [101, 200]])
+    np.testing.assert_array_equal(rec.next_obs[..., 0], [[1, 11], [2, 12], [101, 13], [102, 201]])
+    np.testing.assert_array_equal(rec.terminated, [[0, 0], [1, 0], [0, 0], [0, 0]])
+    assert rec.terminated_lengths == [2]
+    np.testing.assert_allclose(rec.acts[:, 0, 0], [0.0, 0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(rec.env_rewards[:, 1], [0, 1, 2, 3])
+    assert rec.t == 4
+
+
+def test_episode_lengths_count_across_rollouts_and_flags_reset() -> None:
+    rec = RolloutRecorder(2, 1, 1, (1,), None)
+    rec.start(np.zeros((1, 1), np.float32))
+    rec.step(step_locals([1.0], [False], [{}], 0))
+    assert rec.step(step_locals([50.0], [True], [terminal(2.0)], 1))  # a 2-step episode
+    rec.start(np.array([[50.0]], np.float32))
+    assert rec.terminated.sum() == 0 and rec.terminated_lengths == []
+    rec.step(step_locals([51.0], [False], [{}], 0))
+    rec.step(step_locals([52.0], [False], [{}], 1))
+    rec.start(np.array([[52.0]], np.float32))
+    rec.step(step_locals([53.0], [False], [{}], 0))
+    assert rec.step(step_locals([60.0], [True], [terminal(54.0)], 1))
+    assert rec.terminated_lengths == [4]  # 50 -> 54 spans two rollouts
+    np.testing.assert_array_equal(rec.obs[:, 0, 0], [52, 53])
+    np.testing.assert_array_equal(rec.next_obs[:, 0, 0], [53, 54])
+
+
+def test_dict_observations_are_refused() -> None:
+    rec = RolloutRecorder(2, 1, 1, (1,), None)
+    with pytest.raises(TypeError, match="dict observations"):
+        rec.start({"x": np.zeros((1, 1))})
