@@ -76,7 +76,7 @@ class RolloutRecorder:
         """Record one VecEnv step from SB3's ``locals``; True if an episode truly terminated."""
         t, dones = self.t, locals_["dones"]
         if self.vec_normalize is not None:
-            new_obs = self.vec_normalize.get_original_obs()
+            new_obs = np.asarray(self.vec_normalize.get_original_obs())
         else:
             new_obs = locals_["new_obs"]
         self.returned[t] = new_obs.reshape(len(dones), -1)
