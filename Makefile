@@ -61,8 +61,10 @@ dist: $(STAMP)
 # not part of CI. The last score and the surviving mutants: docs/mutation.md.
 mutation: $(STAMP)
 	$(PY) -m pip install -q -c constraints.txt "mutmut==3.10.0"
-	$(VENV)/bin/mutmut run --max-children 2 || true
-	$(VENV)/bin/mutmut results
+	# One OpenMP thread: mutmut forks its workers from a process that has run torch, and a
+	# forked child that enters an OpenMP region of the parent's pool waits forever.
+	OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 $(VENV)/bin/mutmut run --max-children 2 || true
+	OMP_NUM_THREADS=1 $(VENV)/bin/mutmut results
 
 clean:
 	rm -rf $(VENV) dist build site mutants *.egg-info .pytest_cache .mypy_cache .ruff_cache

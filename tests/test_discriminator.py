@@ -176,3 +176,28 @@ def test_interpolated_rows_with_an_absorbing_end_are_absorbing() -> None:
     mixed = interpolate(expert, policy, torch.Generator().manual_seed(0))
     assert mixed.absorbing.tolist() == [1.0, 1.0]
     assert interpolate(policy, policy, None).absorbing.tolist() == [0.0, 1.0]
+
+
+def test_adam_is_fused_where_it_can_be_and_keeps_its_settings(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from airl_wrappers.discriminator import adam
+
+    params = [torch.nn.Parameter(torch.zeros(3))]
+    fused = adam(iter(params), 0.01, 0.5)  # an iterator: adam must not consume it twice
+    assert fused.defaults["fused"] is True
+    assert fused.defaults["lr"] == 0.01 and fused.defaults["weight_decay"] == 0.5
+    assert fused.param_groups[0]["params"] == params
+
+    real = torch.optim.Adam
+
+    def no_fused(*args: object, fused: bool | None = None, **kwargs: object) -> torch.optim.Adam:
+        if fused:
+            raise RuntimeError("`fused=True` requires all the params to be ... supported devices")
+        return real(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(torch.optim, "Adam", no_fused)
+    plain = adam(iter(params), 0.01, 0.5)
+    assert not plain.defaults["fused"]
+    assert plain.defaults["lr"] == 0.01 and plain.defaults["weight_decay"] == 0.5
+    assert plain.param_groups[0]["params"] == params

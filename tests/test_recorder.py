@@ -71,3 +71,31 @@ def test_dict_observations_are_refused() -> None:
     rec = RolloutRecorder(2, 1, 1, (1,), None)
     with pytest.raises(TypeError, match="dict observations"):
         rec.start({"x": np.zeros((1, 1))})
+
+
+class FakeVecNormalize:
+    """What the recorder uses of VecNormalize: buffers hold obs / 10, the env emitted obs."""
+
+    def __init__(self) -> None:
+        self.raw = np.zeros((1, 1), np.float64)
+
+    def get_original_obs(self) -> np.ndarray:
+        return self.raw
+
+    def unnormalize_obs(self, obs: np.ndarray) -> np.ndarray:
+        return obs * 10.0
+
+
+def test_under_vec_normalize_it_records_the_original_observations() -> None:
+    norm = FakeVecNormalize()
+    rec = RolloutRecorder(2, 1, 1, (1,), norm)  # type: ignore[arg-type]
+    norm.raw = np.array([[1.0]])
+    rec.start(np.array([[0.1]], np.float32))  # the algorithm's normalised _last_obs
+    norm.raw = np.array([[2.0]])
+    rec.step(step_locals([0.2], [False], [{}], 0))
+    norm.raw = np.array([[7.0]])  # the reset observation; the terminal one arrives normalised
+    rec.step(step_locals([0.7], [True], [terminal(0.3)], 1))
+    np.testing.assert_allclose(rec.obs[:, 0, 0], [1.0, 2.0])
+    np.testing.assert_allclose(rec.next_obs[:, 0, 0], [2.0, 3.0])
+    for name in ("obs", "next_obs", "acts", "env_rewards", "terminated"):
+        assert getattr(rec, name).dtype == np.float32, name

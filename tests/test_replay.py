@@ -175,3 +175,77 @@ def test_reservoir_state_round_trip_and_bad_settings() -> None:
         RolloutReplay(3, keep="all")
     with pytest.raises(ValueError, match="≥ 2"):
         RolloutReplay(1, keep="reservoir")
+
+
+def test_rollout_rows_flatten_envs_and_keep_each_observation_whole() -> None:
+    # (n_steps=2, n_envs=3) of 4-dimensional observations: 6 rows of 4 columns, step-major.
+    obs = np.arange(24, dtype=np.float64).reshape(2, 3, 4)
+    box = spaces.Box(-1.0, 1.0, (2,))
+    acts = np.zeros((2, 3, 2))
+    rows = rollout_rows(box, obs, obs + 100, np.zeros((2, 3)), acts, acts)
+    assert rows["obs"].shape == rows["next_obs"].shape == (6, 4)
+    np.testing.assert_array_equal(rows["obs"][4], obs[1, 1])
+    np.testing.assert_array_equal(rows["next_obs"][4], obs[1, 1] + 100)
+    assert rows["g_acts"].shape == rows["pi_acts"].shape == (6, 2)
+    assert all(v.dtype == np.float32 for k, v in rows.items() if k != "terminated")
+
+
+def test_a_single_termination_gets_its_absorbing_row_of_unit_weight() -> None:
+    rows = {
+        "obs": np.ones((3, 2), np.float32),
+        "terminated": np.array([0, 1, 0], np.float32),
+        "absorbing": np.zeros(3, np.float32),
+        "weight": np.ones(3, np.float32),
+    }
+    out = with_absorbing_rows(rows)
+    np.testing.assert_array_equal(out["absorbing"], [0, 0, 0, 1])
+    np.testing.assert_array_equal(out["weight"], [1, 1, 1, 1])
+    np.testing.assert_array_equal(out["obs"][3], [0, 0])
+    assert all(v.dtype == np.float32 for v in out.values())
+
+
+def test_sampling_follows_the_generator_alone() -> None:
+    replay = RolloutReplay(capacity=3)
+    for tag in range(3):
+        replay.add(rollout(tag, n=50))
+    for share in (None, 0.5):
+        first = replay.sample(40, torch.Generator().manual_seed(7), share)["obs"]
+        torch.manual_seed(123)  # the global seed must not matter
+        again = replay.sample(40, torch.Generator().manual_seed(7), share)["obs"]
+        other = replay.sample(40, torch.Generator().manual_seed(8), share)["obs"]
+        np.testing.assert_array_equal(first, again)
+        assert not np.array_equal(first, other)
+
+
+def test_current_share_follows_the_newest_rollouts_weights() -> None:
+    replay = RolloutReplay(capacity=2)
+    replay.add(rollout(0) | {"weight": np.ones(4, np.float32)})
+    newest = rollout(1) | {"weight": np.array([0, 0, 0, 1], np.float32)}
+    newest["obs"][3] = 9.0
+    replay.add(newest)
+    rows = replay.sample(100, torch.Generator().manual_seed(0), current_share=0.5)
+    # Half the rows come from the newest rollout, all of them its only weighted row.
+    assert (rows["obs"][:, 0] == 9.0).sum() >= 50
+    assert not (rows["obs"][:, 0] == 1.0).any()
+
+
+def test_old_checkpoints_load_as_a_recent_replay_that_still_drops_the_oldest() -> None:
+    replay = RolloutReplay(capacity=2)
+    replay.add(rollout(0))
+    replay.add(rollout(1))
+    state = replay.state_dict()
+    del state["keep"], state["seen"]  # what checkpoints from before the reservoir held
+    loaded = RolloutReplay(capacity=5, keep="reservoir")
+    loaded.load_state_dict(state)
+    assert loaded.keep == "recent" and loaded.seen == 2 and loaded.capacity == 2
+    loaded.add(rollout(2))
+    assert tags(loaded) == [1, 2]
+
+
+def test_defaults_and_the_reservoirs_message() -> None:
+    assert RolloutReplay().capacity == 20 and RolloutReplay().keep == "recent"
+    with pytest.raises(ValueError, match=r"a reservoir replay needs replay_iterations ≥ 2"):
+        RolloutReplay(capacity=1, keep="reservoir")
+    RolloutReplay(capacity=2, keep="reservoir")  # the smallest that works
+    with pytest.raises(ValueError, match="replay"):
+        RolloutReplay(keep="newest")

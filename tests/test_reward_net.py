@@ -99,3 +99,32 @@ def test_configs_written_before_absorbing_states_read_as_without() -> None:
     old = {k: v for k, v in config.to_dict().items() if k != "absorbing"}
     assert RewardNetConfig.from_dict(config.to_dict()).absorbing
     assert not RewardNetConfig.from_dict(old).absorbing
+
+
+def test_config_round_trips_every_field() -> None:
+    from airl_wrappers.reward_net import RewardNetConfig as Config
+
+    config = Config(5, 2, False, 0.9, (8,), (4, 3), "gail", True)
+    data = config.to_dict()
+    assert data["g_hidden"] == (8,) and data["kind"] == "gail"
+    again = Config.from_dict(data)
+    assert again == config
+    assert isinstance(again.gamma, float) and isinstance(again.g_hidden, tuple)
+    # JSON turns tuples into lists and may hold numbers as strings: both read back.
+    loose = data | {"g_hidden": [8], "h_hidden": [4, 3], "obs_dim": "5", "gamma": "0.9"}
+    assert Config.from_dict(loose) == config
+
+
+def test_make_net_builds_the_kind_asked_for_with_its_scaling() -> None:
+    from airl_wrappers.reward_net import GAILNet, make_net
+
+    mean, std = np.array([1.0, 2.0]), np.array([3.0, 4.0])
+    airl = make_net(RewardNetConfig(2, 1, g_hidden=(4,)), mean, std)
+    gail = make_net(RewardNetConfig(2, 1, g_hidden=(4,), kind="gail"), mean, std)
+    assert type(airl) is RewardNet and type(gail) is GAILNet
+    for net in (airl, gail):
+        assert net.config.g_hidden == (4,)
+        np.testing.assert_array_equal(net.obs_mean.numpy(), mean)
+        np.testing.assert_array_equal(net.obs_std.numpy(), std)
+    with pytest.raises(ValueError, match="unknown discriminator kind 'other'"):
+        make_net(RewardNetConfig(2, 1, kind="other"))

@@ -1,0 +1,90 @@
+"""Mutation score of the core modules that have unit tests of their own, per module.
+
+    python -m benchmarks.mutation_units            # about 10 minutes on 2 cores
+
+``make mutation`` mutates every core module against the callback's training tests too, which
+takes hours. This run scopes mutmut to the modules below, each against its own fast test
+file, in a copy of the tree under ``build/mutation-units`` (so the checkout's mutmut state and
+``pyproject.toml`` stay as they are), then prints killed / survived per module and writes the
+survivors' names to ``build/mutation-units/survivors.txt``. A score here is a lower bound for
+those modules: the integration tests that ``make mutation`` adds kill more.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+UNITS = {
+    "reward_net": "tests/test_reward_net.py",
+    "discriminator": "tests/test_discriminator.py",
+    "replay": "tests/test_replay.py",
+    "gae": "tests/test_gae.py",
+    "recorder": "tests/test_recorder.py",
+}
+
+
+def scoped_config() -> str:
+    modules = ", ".join(f'"airl_wrappers/{name}.py"' for name in UNITS)
+    tests = ", ".join(f'"{path}"' for path in UNITS.values())
+    return (
+        "[tool.mutmut]\n"
+        'source_paths = ["airl_wrappers/"]\n'
+        f"only_mutate = [{modules}]\n"
+        'pytest_add_cli_args = ["--timeout=0", "-p", "no:cacheprovider"]\n'
+        f'pytest_add_cli_args_test_selection = [{tests}, "-m", "not slow"]\n'
+    )
+
+
+def prepare(root: Path, work: Path) -> None:
+    work.mkdir(parents=True, exist_ok=True)
+    for name in ("airl_wrappers", "tests"):
+        shutil.rmtree(work / name, ignore_errors=True)
+        shutil.copytree(root / name, work / name, ignore=shutil.ignore_patterns("__pycache__"))
+    text = (root / "pyproject.toml").read_text()
+    text = re.sub(r"\[tool\.mutmut\].*?(?=\n\[|\Z)", scoped_config(), text, flags=re.S)
+    (work / "pyproject.toml").write_text(text)
+
+
+def tally(results: str) -> dict[str, collections.Counter[str]]:
+    """Statuses per module from ``mutmut results --all true`` lines ``name: status``."""
+    counts: dict[str, collections.Counter[str]] = collections.defaultdict(collections.Counter)
+    for line in results.splitlines():
+        match = re.match(r"\s*airl_wrappers\.(\w+)\.\S+: (\w[\w ]*)$", line)
+        if match:
+            counts[match.group(1)][match.group(2).strip()] += 1
+    return counts
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--work", type=Path, default=Path("build/mutation-units"))
+    parser.add_argument("--max-children", type=int, default=2)
+    args = parser.parse_args(argv)
+    root = Path.cwd()
+    prepare(root, args.work)
+    mutmut = [str(Path(sys.executable).with_name("mutmut"))]
+    # One OpenMP thread: mutmut forks workers from a process that has run torch, and a forked
+    # child entering an OpenMP region of the parent's thread pool waits forever.
+    env = os.environ | {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    run = [*mutmut, "run", "--max-children", str(args.max_children)]
+    subprocess.run(run, cwd=args.work, env=env, check=False)
+    listing = [*mutmut, "results", "--all", "true"]
+    out = subprocess.run(listing, cwd=args.work, env=env, capture_output=True, text=True).stdout
+    survivors = [line.split(":")[0].strip() for line in out.splitlines() if "survived" in line]
+    (args.work / "survivors.txt").write_text("\n".join(survivors) + "\n")
+    print("| module | mutants | killed | survived | other | killed % |\n|---|---|---|---|---|---|")
+    for module, counts in sorted(tally(out).items()):
+        n, killed, survived = sum(counts.values()), counts["killed"], counts["survived"]
+        other = n - killed - survived
+        print(f"| {module} | {n} | {killed} | {survived} | {other} | {100 * killed / n:.1f} |")
+
+
+if __name__ == "__main__":
+    main()
