@@ -207,8 +207,11 @@ def test_a_single_termination_gets_its_absorbing_row_of_unit_weight() -> None:
 def test_sampling_follows_the_generator_alone() -> None:
     replay = RolloutReplay(capacity=3)
     for tag in range(3):
-        replay.add(rollout(tag, n=50))
+        rows = rollout(tag, n=50)
+        rows["obs"][:, 1] = np.arange(50)  # every row distinct
+        replay.add(rows)
     for share in (None, 0.5):
+        torch.manual_seed(0)
         first = replay.sample(40, torch.Generator().manual_seed(7), share)["obs"]
         torch.manual_seed(123)  # the global seed must not matter
         again = replay.sample(40, torch.Generator().manual_seed(7), share)["obs"]
