@@ -201,3 +201,64 @@ def test_adam_is_fused_where_it_can_be_and_keeps_its_settings(
     assert not plain.defaults["fused"]
     assert plain.defaults["lr"] == 0.01 and plain.defaults["weight_decay"] == 0.5
     assert plain.param_groups[0]["params"] == params
+
+
+def test_interpolated_rows_lie_on_the_segments_at_one_point_per_row() -> None:
+    n = 64
+    gen = torch.Generator().manual_seed(3)
+    zero = torch.zeros(n)
+    a = Batch(torch.randn(n, 3), torch.randn(n, 1), torch.randn(n, 3), zero, zero, zero)
+    b = Batch(torch.randn(n, 3) + 5, torch.randn(n, 1), torch.randn(n, 3), zero + 1, zero, zero)
+    mixed = interpolate(a, b, gen)
+    # x̂ = ε·a + (1 − ε)·b: one ε in [0, 1] per row, the same for s, a and s′.
+    eps = (mixed.obs - b.obs) / (a.obs - b.obs)
+    assert ((eps >= 0) & (eps <= 1)).all()
+    for column in (
+        (mixed.acts - b.acts) / (a.acts - b.acts),
+        (mixed.next_obs - b.next_obs) / (a.next_obs - b.next_obs),
+    ):
+        torch.testing.assert_close(column, eps[:, :1].expand_as(column), rtol=1e-3, atol=1e-3)
+    torch.testing.assert_close(eps, eps[:, :1].expand_as(eps), rtol=1e-3, atol=1e-3)
+    # The nearer end's termination flag: a's (0) where ε ≥ 0.5, b's (1) where ε < 0.5.
+    assert torch.equal(mixed.terminated, (eps[:, 0] < 0.5).float())
+    assert 0.2 < float(eps.mean()) < 0.8  # the points spread along the segments
+
+
+def test_the_penalty_counts_only_the_interpolated_rows() -> None:
+    # f = g(s) with g(s) = ½‖s‖² (h = 0) has ∇f = s, so the penalty is the mean ‖x̂‖² of the
+    # interpolated rows alone; expert and policy rows far out would raise it if counted.
+    class Quadratic(RewardNet):
+        def g(self, obs: torch.Tensor, acts: torch.Tensor | None = None) -> torch.Tensor:
+            return 0.5 * obs.pow(2).sum(-1)
+
+        def h(self, obs: torch.Tensor) -> torch.Tensor:
+            return 0.0 * obs.sum(-1)
+
+    net = Quadratic(RewardNetConfig(2, 1, g_hidden=(2,)))
+    n, zero = 16, torch.zeros(16)
+    expert = Batch(torch.full((n, 2), 10.0), torch.zeros(n, 1), torch.zeros(n, 2), zero, zero, zero)
+    policy = Batch(
+        torch.full((n, 2), -10.0), torch.zeros(n, 1), torch.zeros(n, 2), zero, zero, zero
+    )
+    trainer = DiscriminatorTrainer(net, lr=0.0, grad_penalty=1.0)
+    trainer.generator = torch.Generator().manual_seed(5)
+    expected = interpolate(expert, policy, torch.Generator().manual_seed(5)).obs.pow(2).sum(-1)
+    metrics = trainer.step(expert, policy)
+    assert metrics["grad_penalty"] == pytest.approx(float(expected.mean()), rel=1e-5)
+    assert metrics["grad_penalty"] < 200.0  # every expert or policy row alone has ‖s‖² = 200
+
+
+def test_accuracies_by_hand() -> None:
+    # f = s₀ + 0.3 + 0.9·0.3 − 0.3 = s₀ + 0.27 (linear_net's biases 0.3; log π = 0)
+    net = linear_net([1.0, 0.0], [0.0, 0.0])
+    n, zero = 4, torch.zeros(4)
+
+    def batch(first: list[float]) -> Batch:
+        obs = torch.tensor([[x, 0.0] for x in first])
+        return Batch(obs, torch.zeros(n, 1), obs, zero, zero, zero)
+
+    metrics = DiscriminatorTrainer(net, lr=0.0).step(
+        batch([0.5, 0.7, -0.5, 0.9]), batch([-0.5, 0.3, -0.8, 0.6])
+    )
+    assert metrics["expert_acc"] == 0.75  # logits 0.77, 0.97, −0.23, 1.17
+    assert metrics["policy_acc"] == 0.5  # logits −0.23, 0.57, −0.53, 0.87
