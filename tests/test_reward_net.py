@@ -67,8 +67,24 @@ def test_state_action_g_uses_the_action() -> None:
     obs = torch.tensor([[2.0], [2.0]])
     acts = torch.tensor([[1.0, 0.0], [0.0, 1.0]])  # one-hot of actions 0 and 1
     np.testing.assert_allclose(net.g(obs, acts).detach().numpy(), [12.0, -8.0])
-    with pytest.raises(ValueError, match="needs the actions"):
+    with pytest.raises(
+        ValueError, match=r"^this reward is state-action: g\(s, a\) needs the actions$"
+    ):
         net.g(obs)
+    # f passes the actions on to g: with h = 0 (its layer zeroed), f = g(s, a).
+    set_linear(net.h_net[0], [0.0], 0.0)
+    f = net.f(obs, acts, obs, torch.zeros(2))
+    np.testing.assert_allclose(f.detach().numpy(), [12.0, -8.0])
+
+
+def test_gail_logits_are_one_per_row_and_use_the_action() -> None:
+    from airl_wrappers.reward_net import GAILNet
+
+    net = GAILNet(RewardNetConfig(obs_dim=1, act_dim=2, g_hidden=(), kind="gail"))
+    set_linear(net.d_net[0], [1.0, 10.0, -10.0], 0.5)
+    obs = torch.tensor([[2.0], [2.0], [0.0]])
+    acts = torch.tensor([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
+    np.testing.assert_allclose(net.logits(obs, acts).detach().numpy(), [12.5, -7.5, 0.5])
 
 
 def test_default_architecture_is_linear_g_and_two_layer_h() -> None:
