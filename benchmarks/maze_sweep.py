@@ -79,6 +79,9 @@ BASE: dict[str, Any] = {
 RAW = {"obs_scaling": "none"}
 CHOSEN = RAW | {"disc_grad_penalty": 0.001}  # the setting chosen on these mazes
 CHOSEN_G_BOUNDS = CHOSEN | {"policy_reward": "g", "obs_scaling": "bounds"}  # session 5's defaults
+PACKAGE_DEFAULTS = CHOSEN_G_BOUNDS | {
+    "entropy_weight": 0.1
+}  # session 7's choice, the defaults since
 # One hypothesis per row of issue 11; the first stage changes one thing against "raw" (the
 # strongest lead), the second combines what won.
 SETTINGS: dict[str, dict[str, Any]] = {
@@ -109,7 +112,7 @@ SETTINGS: dict[str, dict[str, Any]] = {
     "chosen-g-bounds-clip-reservoir": CHOSEN_G_BOUNDS
     | {"log_pi": "clipped", "replay": "reservoir"},
     # ... and its candidate E3: the defaults with App. D's alpha = 0.1.
-    "chosen-g-bounds-alpha0.1": CHOSEN_G_BOUNDS | {"entropy_weight": 0.1},
+    "chosen-g-bounds-alpha0.1": PACKAGE_DEFAULTS,
     # Session 9's E6: the defaults' final rewards (alpha = 0.1), re-optimised as f, not g.
     "alpha0.1-shaped": {"snapshot_of": "chosen-g-bounds-alpha0.1", "round": None}
     | {"reopt_shaped": True},
@@ -119,12 +122,10 @@ SETTINGS: dict[str, dict[str, Any]] = {
     "alpha0.1-sac30k": {"snapshot_of": "chosen-g-bounds-alpha0.1", "round": None}
     | {"reopt_algo": "sac", "reopt_steps": 30_000},
     # ... and E4: the defaults with the reservoir replay.
-    "chosen-g-bounds-alpha0.1-reservoir": CHOSEN_G_BOUNDS
-    | {"entropy_weight": 0.1, "replay": "reservoir"},
+    "chosen-g-bounds-alpha0.1-reservoir": PACKAGE_DEFAULTS | {"replay": "reservoir"},
     # Session 10's D1: the defaults with a quarter of the discriminator budget (1 sample per
     # env step: 8 x 256 a rollout), for the overhead target.
-    "alpha0.1-ratio1": CHOSEN_G_BOUNDS
-    | {"entropy_weight": 0.1, "disc_updates": None, "disc_sample_ratio": 1.0},
+    "alpha0.1-ratio1": PACKAGE_DEFAULTS | {"disc_updates": None, "disc_sample_ratio": 1.0},
 }
 
 

@@ -52,13 +52,20 @@ def prepare(root: Path, work: Path) -> None:
     (work / "pyproject.toml").write_text(text)
 
 
+def statuses(results: str) -> list[tuple[str, str, str]]:
+    """(module, mutant, status) from ``mutmut results --all true`` lines ``mutant: status``."""
+    found = (
+        re.match(r"\s*(airl_wrappers\.(\w+)\.\S+): (\w[\w ]*)$", line)
+        for line in results.splitlines()
+    )
+    return [(m.group(2), m.group(1), m.group(3).strip()) for m in found if m]
+
+
 def tally(results: str) -> dict[str, collections.Counter[str]]:
-    """Statuses per module from ``mutmut results --all true`` lines ``name: status``."""
+    """Statuses per module from ``mutmut results --all true``."""
     counts: dict[str, collections.Counter[str]] = collections.defaultdict(collections.Counter)
-    for line in results.splitlines():
-        match = re.match(r"\s*airl_wrappers\.(\w+)\.\S+: (\w[\w ]*)$", line)
-        if match:
-            counts[match.group(1)][match.group(2).strip()] += 1
+    for module, _, status in statuses(results):
+        counts[module][status] += 1
     return counts
 
 
@@ -77,7 +84,7 @@ def main(argv: list[str] | None = None) -> None:
     subprocess.run(run, cwd=args.work, env=env, check=False)
     listing = [*mutmut, "results", "--all", "true"]
     out = subprocess.run(listing, cwd=args.work, env=env, capture_output=True, text=True).stdout
-    survivors = [line.split(":")[0].strip() for line in out.splitlines() if "survived" in line]
+    survivors = [mutant for _, mutant, status in statuses(out) if status == "survived"]
     (args.work / "survivors.txt").write_text("\n".join(survivors) + "\n")
     print("| module | mutants | killed | survived | other | killed % |\n|---|---|---|---|---|---|")
     for module, counts in sorted(tally(out).items()):
