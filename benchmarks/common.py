@@ -58,6 +58,24 @@ MUJOCO_TRPO: dict[str, Any] = {
     "policy_kwargs": POLICY_KWARGS,
 }
 CURVE_HEADER = "steps,return,episodes\n"
+# rl-zoo3's tuned PPO for Pendulum-v1 (hyperparams/ppo.yml): (envs, keyword arguments). It
+# is the PPO row's learner in both phases; SB3's default PPO does not swing Pendulum up.
+ZOO_PPO: dict[str, tuple[int, dict[str, Any]]] = {
+    "Pendulum-v1": (
+        4,
+        {
+            "n_steps": 1024,
+            "gae_lambda": 0.95,
+            "gamma": 0.9,
+            "n_epochs": 10,
+            "ent_coef": 0.0,
+            "learning_rate": 1e-3,
+            "clip_range": 0.2,
+            "use_sde": True,
+            "sde_sample_freq": 4,
+        },
+    ),
+}
 # The learners a phase can use: the on-policy algorithms AIRLCallback works with.
 # SAC only re-optimises a learned reward (Rethinking-AIRL's finding: an entropy-regularised
 # off-policy learner transfers AIRL rewards better); its replay buffer is not checkpointed,

@@ -1,6 +1,7 @@
 """What a user gets with nothing set: ``AIRLCallback(demos)`` inside SB3's default TRPO.
 
     python -m benchmarks.defaults --env Pendulum-v1 --seeds 3 --steps 500000
+    python -m benchmarks.defaults --env Pendulum-v1 --algo ppo   # rl-zoo3's tuned PPO instead
 
 Per seed: ``TRPO("MlpPolicy", env)`` with every SB3 default, plus ``AIRLCallback(demos,
 seed=seed)`` with every package default, on the env's shipped demonstrations; the reward it
@@ -16,12 +17,15 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
+from typing import Any
 
 import torch
 
 from airl_wrappers import snapshot_path
 from airl_wrappers.data import demos_path, manifest
 from benchmarks.common import (
+    ZOO_PPO,
     Phase,
     Record,
     add_common_flags,
@@ -60,13 +64,22 @@ def main(argv: list[str] | None = None) -> int:
         "(a multiple of --snapshot-every)",
     )
     parser.add_argument(
-        "--reopt-algo", choices=("trpo", "sac"), default="trpo", help="the re-optimising learner"
+        "--algo",
+        choices=("trpo", "ppo"),
+        default="trpo",
+        help="the learner of both phases: SB3's default TRPO, or rl-zoo3's tuned PPO",
+    )
+    parser.add_argument(
+        "--reopt-algo", choices=("trpo", "ppo", "sac"), help="the re-optimising learner (--algo)"
     )
     parser.add_argument("--reopt-steps", type=positive_int, help="re-optimisation steps (--steps)")
     add_common_flags(parser)
     args = parser.parse_args(argv)
     if args.reopt_round and (not args.snapshot_every or args.reopt_round % args.snapshot_every):
         parser.error("--reopt-round needs a --snapshot-every that divides it")
+    if args.algo == "ppo" and args.env not in ZOO_PPO:
+        parser.error(f"--algo ppo has tuned settings for {', '.join(ZOO_PPO)} only")
+    args.reopt_algo = args.reopt_algo or args.algo
     demos, ref = demos_path(args.env), manifest()[args.env]
     torch.set_num_threads(args.threads)
     # Flags given override a package default (and are part of the settings); none is the point.
@@ -79,17 +92,20 @@ def main(argv: list[str] | None = None) -> int:
     settings |= {"first_seed": args.first_seed} if args.first_seed else {}
     settings |= {"reopt_shaped": True} if args.reopt_shaped else {}
     settings |= {"reopt_round": args.reopt_round} if args.reopt_round else {}
-    settings |= {"reopt_algo": args.reopt_algo} if args.reopt_algo != "trpo" else {}
+    settings |= {"algo": args.algo} if args.algo != "trpo" else {}
+    settings |= {"reopt_algo": args.reopt_algo} if args.reopt_algo != args.algo else {}
     settings |= {"reopt_steps": args.reopt_steps} if args.reopt_steps else {}
     name = f"defaults_{args.env.replace('/', '__')}"
     tag = "".join(f"_{key}-{value}" for key, value in overrides.items()).replace(" ", "")
     tag += f"_seeds{args.first_seed}+" if args.first_seed else ""
     tag += "_reopt-shaped" if args.reopt_shaped else ""
     tag += f"_reopt-round{args.reopt_round}" if args.reopt_round else ""
-    tag += f"_reopt-{args.reopt_algo}" if args.reopt_algo != "trpo" else ""
+    tag += f"_{args.algo}" if args.algo != "trpo" else ""
+    tag += f"_reopt-{args.reopt_algo}" if args.reopt_algo != args.algo else ""
     tag += f"_reopt-steps{args.reopt_steps}" if args.reopt_steps else ""
     grid = Grid(args.workdir, name, settings, name + tag)
-    common = {"n_envs": 1, "trpo": {}, "checkpoints": args.checkpoints}
+    n_envs, learner = ZOO_PPO[args.env] if args.algo == "ppo" else (1, {})
+    common: dict[str, Any] = {"n_envs": n_envs, "checkpoints": args.checkpoints}
     common |= {"progress": not args.no_progress}
 
     def run(index: int) -> Record:
@@ -99,15 +115,23 @@ def main(argv: list[str] | None = None) -> int:
         if args.snapshot_every:  # saving changes nothing the run computes: not a setting
             kwargs |= {"save_reward_every": args.snapshot_every}
             kwargs |= {"save_reward_path": str(root / "reward.airl")}
-        phase = Phase(args.env, args.steps, airl=kwargs, reward_out=root / "reward.airl", **common)
+        reward = root / "reward.airl"
+        phase = Phase(args.env, args.steps, trpo=learner, algo=args.algo, **common)
+        phase = replace(phase, airl=kwargs, reward_out=reward)
         policy = train_phase(root / "irl", phase, seed)
         mean, std = true_return(policy, args.env, args.eval_episodes, seed)
-        reward = root / "reward.airl"
         reward = snapshot_path(reward, args.reopt_round) if args.reopt_round else reward
         steps = args.reopt_steps or args.steps
-        # With SAC, that learner's own defaults (common's trpo={} sets none).
+        # The same learner re-optimises with the same settings; SAC with its own defaults.
+        same = args.reopt_algo == args.algo
         phase = Phase(
-            args.env, steps, reward=reward, shaped=args.reopt_shaped, algo=args.reopt_algo, **common
+            args.env,
+            steps,
+            trpo=learner if same else {},
+            algo=args.reopt_algo,
+            reward=reward,
+            shaped=args.reopt_shaped,
+            **(common if same else common | {"n_envs": 1}),
         )
         reopt = train_phase(root / "reopt", phase, seed + 1)  # a fresh policy, another seed
         reopt_mean, reopt_std = true_return(reopt, args.env, args.eval_episodes, seed)
