@@ -26,6 +26,7 @@ class RolloutRecorder:
         vec_normalize: VecNormalize | None,
     ) -> None:
         self.vec_normalize = vec_normalize
+        self.obs_dim = obs_dim
         # Per step only what the VecEnv returned is copied (the new observation, the executed
         # action, the reward): a step's s is the previous step's return, and episode ends are
         # patched in afterwards, since the per-step numpy calls are a measurable share of the
@@ -34,19 +35,24 @@ class RolloutRecorder:
         self.acts = np.zeros((n_steps, n_envs, *act_shape), np.float32)
         self.env_rewards = np.zeros((n_steps, n_envs), np.float32)
         self.terminated = np.zeros((n_steps, n_envs), np.float32)
-        self._ends: list[tuple[int, int, np.ndarray]] = []  # (step, env, terminal obs)
+        self._first = np.zeros((n_envs, obs_dim), np.float32)  # s of the rollout's first step
         # The step (counted across rollouts) at which each env's current episode began, and
         # at each termination the length of the episode it ended (for absorbing states).
         self._steps_so_far = 0
-        self._episode_start = np.zeros(n_envs, np.int64)
-        self.terminated_lengths: list[int] = []
-        self.t = 0
-        self._first = np.zeros((n_envs, obs_dim), np.float32)
+        self._episode_start = [0] * n_envs
+        self._clear()
 
-    def original(self, obs: np.ndarray) -> np.ndarray:
-        """Observations as the environment emitted them (before VecNormalize)."""
+    def _clear(self) -> None:
+        """Forget the last rollout's steps, ends and terminations (not episode starts)."""
+        self.t = 0
+        self.terminated_lengths: list[int] = []
+        self._ends: list[tuple[int, int, np.ndarray]] = []  # (step, env, terminal obs)
+        self.terminated[:] = 0.0
+
+    def _raw(self, obs: np.ndarray) -> np.ndarray:
+        """One observation as the environment emitted it (before VecNormalize)."""
         raw = obs if self.vec_normalize is None else self.vec_normalize.unnormalize_obs(obs)
-        return np.asarray(raw, np.float32).reshape(len(obs), -1)
+        return np.asarray(raw).reshape(self.obs_dim)
 
     @property
     def obs(self) -> np.ndarray:
@@ -63,14 +69,11 @@ class RolloutRecorder:
 
     def start(self, last_obs: Any) -> None:
         """Begin a rollout from the algorithm's ``_last_obs``."""
-        self.t = 0
-        self.terminated_lengths = []
-        self._ends = []
-        self.terminated[:] = 0.0
+        self._clear()
         raw = last_obs if self.vec_normalize is None else self.vec_normalize.get_original_obs()
         if not isinstance(raw, np.ndarray):
             raise TypeError("AIRLCallback does not support dict observations")
-        self._first = np.asarray(raw, np.float32).reshape(len(self._first), -1).copy()
+        self._first[:] = raw.reshape(self._first.shape)
 
     def step(self, locals_: dict[str, Any]) -> bool:
         """Record one VecEnv step from SB3's ``locals``; True if an episode truly terminated."""
@@ -79,7 +82,7 @@ class RolloutRecorder:
             new_obs = np.asarray(self.vec_normalize.get_original_obs())
         else:
             new_obs = locals_["new_obs"]
-        self.returned[t] = new_obs.reshape(len(dones), -1)
+        self.returned[t] = new_obs.reshape(self._first.shape)
         self.acts[t] = locals_["clipped_actions"]
         self.env_rewards[t] = locals_["rewards"]
         self._steps_so_far += 1
@@ -87,11 +90,10 @@ class RolloutRecorder:
         if dones.any():
             infos = locals_["infos"]
             for i in np.flatnonzero(dones):
-                terminal = self.original(infos[i]["terminal_observation"][None])[0]
-                self._ends.append((t, int(i), terminal))
-                if not infos[i].get("TimeLimit.truncated", False):
+                self._ends.append((t, int(i), self._raw(infos[i]["terminal_observation"])))
+                if not infos[i].get("TimeLimit.truncated"):
                     self.terminated[t, i] = 1.0
-                    self.terminated_lengths.append(self._steps_so_far - int(self._episode_start[i]))
+                    self.terminated_lengths.append(self._steps_so_far - self._episode_start[i])
                     any_terminated = True
                 self._episode_start[i] = self._steps_so_far
         self.t += 1

@@ -30,9 +30,9 @@ UNITS = {
 }
 
 
-def scoped_config() -> str:
-    modules = ", ".join(f'"airl_wrappers/{name}.py"' for name in UNITS)
-    tests = ", ".join(f'"{path}"' for path in UNITS.values())
+def scoped_config(names: list[str]) -> str:
+    modules = ", ".join(f'"airl_wrappers/{name}.py"' for name in names)
+    tests = ", ".join(f'"{UNITS[name]}"' for name in names)
     return (
         "[tool.mutmut]\n"
         'source_paths = ["airl_wrappers/"]\n'
@@ -42,13 +42,13 @@ def scoped_config() -> str:
     )
 
 
-def prepare(root: Path, work: Path) -> None:
+def prepare(root: Path, work: Path, names: list[str]) -> None:
     work.mkdir(parents=True, exist_ok=True)
     for name in ("airl_wrappers", "tests"):
         shutil.rmtree(work / name, ignore_errors=True)
         shutil.copytree(root / name, work / name, ignore=shutil.ignore_patterns("__pycache__"))
     text = (root / "pyproject.toml").read_text()
-    text = re.sub(r"\[tool\.mutmut\].*?(?=\n\[|\Z)", scoped_config(), text, flags=re.S)
+    text = re.sub(r"\[tool\.mutmut\].*?(?=\n\[|\Z)", scoped_config(names), text, flags=re.S)
     (work / "pyproject.toml").write_text(text)
 
 
@@ -73,9 +73,10 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--work", type=Path, default=Path("build/mutation-units"))
     parser.add_argument("--max-children", type=int, default=2)
+    parser.add_argument("--modules", nargs="+", choices=sorted(UNITS), default=list(UNITS))
     args = parser.parse_args(argv)
     root = Path.cwd()
-    prepare(root, args.work)
+    prepare(root, args.work, args.modules)
     mutmut = [str(Path(sys.executable).with_name("mutmut"))]
     # One OpenMP thread: mutmut forks workers from a process that has run torch, and a forked
     # child entering an OpenMP region of the parent's thread pool waits forever.

@@ -569,3 +569,25 @@ def test_disc_step_prints_a_time_per_setting(capsys: pytest.CaptureFixture[str])
     lines = capsys.readouterr().out.strip().splitlines()
     assert len(lines) == 2 and all(line.count(" ms") == 2 for line in lines)
     assert "16 +    16 rows" in lines[1]
+
+
+@pytest.mark.slow
+def test_defaults_with_ppo_use_rl_zoo3_settings_in_both_phases(tmp_path: Path) -> None:
+    from stable_baselines3 import PPO
+
+    argv = ["--algo", "ppo", "--steps", "4096", "--eval-episodes", "1", "--no-progress"]
+    argv += ["--seeds", "1", "--out", str(tmp_path / "out"), "--workdir", str(tmp_path / "w")]
+    assert defaults.main(argv) == 0
+    for phase in ("irl", "reopt"):
+        model = PPO.load(tmp_path / "w" / "airl" / "seed0" / phase / "model.zip", device="cpu")
+        assert model.num_timesteps == 4096 and model.n_envs == 4
+        assert model.use_sde and model.gamma == 0.9 and model.n_steps == 1024
+    settings = json.loads((tmp_path / "w" / "settings.json").read_text())
+    assert settings["algo"] == "ppo" and "reopt_algo" not in settings
+
+
+def test_defaults_refuse_ppo_where_no_tuned_settings_exist(capsys: Any) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        defaults.main(["--algo", "ppo", "--env", "CartPole-v1"])
+    assert exit_info.value.code == 2
+    assert "--algo ppo has tuned settings for Pendulum-v1 only" in capsys.readouterr().err

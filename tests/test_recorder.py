@@ -69,8 +69,28 @@ def test_episode_lengths_count_across_rollouts_and_flags_reset() -> None:
 
 def test_dict_observations_are_refused() -> None:
     rec = RolloutRecorder(2, 1, 1, (1,), None)
-    with pytest.raises(TypeError, match="dict observations"):
+    with pytest.raises(TypeError, match="^AIRLCallback does not support dict observations$"):
         rec.start({"x": np.zeros((1, 1))})
+
+
+def test_vector_observations_keep_their_terminal_observation_whole() -> None:
+    # obs_dim 3 and two envs: env 1 ends on step 0 with terminal obs (7, 8, 9) and resets to
+    # (-1, -2, -3); every other row is its env's running count.
+    rec = RolloutRecorder(2, 2, 3, (1,), None)
+    rec.start(np.array([[0, 1, 2], [10, 11, 12]], np.float32))
+    ends = [{}, {"terminal_observation": np.array([7, 8, 9], np.float32)}]
+    first = step_locals([0.0, 0.0], [False, True], ends, 0) | {
+        "new_obs": np.array([[3, 4, 5], [-1, -2, -3]], np.float32)
+    }
+    assert rec.step(first)  # no TimeLimit.truncated in its info: a true termination
+    second = step_locals([0.0, 0.0], [False, False], [{}, {}], 1) | {
+        "new_obs": np.array([[6, 7, 8], [-4, -5, -6]], np.float32)
+    }
+    assert not rec.step(second)
+    np.testing.assert_array_equal(rec.obs, [[[0, 1, 2], [10, 11, 12]], [[3, 4, 5], [-1, -2, -3]]])
+    np.testing.assert_array_equal(rec.next_obs, [[[3, 4, 5], [7, 8, 9]], [[6, 7, 8], [-4, -5, -6]]])
+    np.testing.assert_array_equal(rec.terminated, [[0, 1], [0, 0]])
+    assert rec.terminated_lengths == [1]
 
 
 class FakeVecNormalize:
@@ -99,3 +119,16 @@ def test_under_vec_normalize_it_records_the_original_observations() -> None:
     np.testing.assert_allclose(rec.next_obs[:, 0, 0], [2.0, 3.0])
     for name in ("obs", "next_obs", "acts", "env_rewards", "terminated"):
         assert getattr(rec, name).dtype == np.float32, name
+
+
+def test_matrix_observations_are_recorded_flat() -> None:
+    # A (2, 2) Box observation is recorded as 4 numbers, row-major, the start, each step and
+    # the terminal observation alike.
+    rec = RolloutRecorder(1, 1, 4, (1,), None)
+    rec.start(np.arange(4, dtype=np.float32).reshape(1, 2, 2))
+    end = {"terminal_observation": np.array([[5, 6], [7, 8]], np.float32)}
+    step = step_locals([0.0], [True], [end], 0) | {"new_obs": np.full((1, 2, 2), 9, np.float32)}
+    assert rec.step(step)
+    np.testing.assert_array_equal(rec.obs, [[[0, 1, 2, 3]]])
+    np.testing.assert_array_equal(rec.next_obs, [[[5, 6, 7, 8]]])
+    np.testing.assert_array_equal(rec.returned, [[[9, 9, 9, 9]]])
