@@ -15,12 +15,12 @@ from typing import Any, Literal
 
 import numpy as np
 import torch
-from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize, unwrap_vec_normalize
 
 from airl_wrappers.callback_rounds import DiscriminatorRounds, recompute_advantages
+from airl_wrappers.callback_setup import RewardModelSetup
 from airl_wrappers.callback_state import CallbackState, snapshot_path
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import DiscriminatorTrainer
@@ -32,10 +32,9 @@ from airl_wrappers.errors import (
     require_finite,
 )
 from airl_wrappers.formats import load_demonstrations, resolve_time_limits
-from airl_wrappers.obs_scaling import ObsScaling, RunningMoments, check_obs_scaling, initial_scale
-from airl_wrappers.recorder import RolloutRecorder
+from airl_wrappers.obs_scaling import ObsScaling, RunningMoments, check_obs_scaling
 from airl_wrappers.replay import Rollout, RolloutReplay, rollout_rows, with_absorbing_rows
-from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
+from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig
 from airl_wrappers.spaces import action_dim, check_supported, obs_dim
 
 DIVERGED = (
@@ -44,7 +43,7 @@ DIVERGED = (
 )
 
 
-class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
+class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCallback):
     """Learn an AIRL reward while an SB3 on-policy algorithm (TRPO, PPO, A2C) trains on it.
 
     The defaults were chosen on held-out point mazes and on Pendulum's selection seeds
@@ -249,70 +248,10 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
             action_dim(self.act_space),
         ):
             raise ValueError("the checkpoint's reward model was built for other spaces")
-        expert = self.demonstrations.transitions()
-        # Demonstrations hold the executed actions: log π sees those too.
-        self.expert: Rollout = rollout_rows(
-            self.act_space, expert.obs, expert.next_obs, expert.terminated, expert.acts, expert.acts
-        )
-        if self.uses_absorbing:
-            ended = [len(ep) for ep in self.demonstrations.episodes if ep.terminated]
-            self.expert = with_absorbing_rows(self.expert, self._absorbing_weights(ended))
-        elif expert.terminated.any():
+        self.expert: Rollout = self._expert_rows()
+        if not self.uses_absorbing and self.expert["terminated"].any():
             self._warn_horizon()
         self._allocate()
-
-    def _new_config(self) -> RewardNetConfig:
-        gamma = float(self.algo.gamma if self.gamma is None else self.gamma)
-        if self.absorbing and not gamma < 1.0:
-            raise ValueError(
-                f"absorbing states need a discount below 1, and gamma is {gamma}: pass "
-                "AIRLCallback(gamma=0.99), or absorbing=False for an env that never terminates"
-            )
-        dims = obs_dim(self.obs_space), action_dim(self.act_space)
-        if self.discriminator == "gail":
-            hidden = self.g_hidden or (32, 32)
-            return RewardNetConfig(*dims, False, gamma, hidden, (), "gail", self.absorbing)
-        return RewardNetConfig(
-            *dims, self.state_only, gamma, self.g_hidden, self.h_hidden, absorbing=self.absorbing
-        )
-
-    def _build(self, config: RewardNetConfig) -> None:
-        assert isinstance(self.obs_space, spaces.Box)
-        expert_obs = np.concatenate([ep.obs for ep in self.demonstrations.episodes])
-        mean, std = initial_scale(self.obs_scaling, self.obs_space, expert_obs)
-        if self.obs_scaling == "running":
-            self.obs_moments = RunningMoments(config.obs_dim)
-            self.obs_moments.update(expert_obs)
-        with torch.random.fork_rng(devices=[]):
-            if self.seed is not None:
-                torch.manual_seed(self.seed)
-            self.reward_net = make_net(config, mean, std)
-        self.reward_net.to(self.device)
-        self.trainer = DiscriminatorTrainer(
-            self.reward_net,
-            lr=self.disc_lr,
-            weight_decay=self.disc_weight_decay,
-            grad_penalty=self.disc_grad_penalty,
-            generator=self.generator,
-        )
-        if self._pending_state is None:
-            # Only a fresh run draws a seed: a resumed one restores its generator, and drawing
-            # from the global RNG here would shift every random stream after the resume.
-            seed = self.seed if self.seed is not None else int(torch.randint(2**31, ()).item())
-            self.generator.manual_seed(seed)
-        else:
-            self._apply_state(self._pending_state)
-            self._pending_state = None
-
-    def _allocate(self) -> None:
-        act_shape = tuple(self.act_space.shape or ())
-        self.recorder = RolloutRecorder(
-            self.algo.n_steps,
-            self.algo.n_envs,
-            obs_dim(self.obs_space),
-            act_shape,
-            self.vec_normalize,
-        )
 
     # --- during the rollout --------------------------------------------------------------
     def _on_rollout_start(self) -> None:
@@ -364,13 +303,6 @@ class AIRLCallback(DiscriminatorRounds, CallbackState, BaseCallback):
         if self.save_reward_every and self.n_rounds % self.save_reward_every == 0:
             assert self.save_reward_path is not None
             self.save_reward(snapshot_path(self.save_reward_path, self.n_rounds))
-
-    def _update_scale(self, obs: np.ndarray) -> None:
-        assert self.obs_moments is not None and self.reward_net is not None
-        self.obs_moments.update(obs)
-        net = self.reward_net
-        net.obs_mean.copy_(torch.as_tensor(self.obs_moments.mean, dtype=torch.float32))
-        net.obs_std.copy_(torch.as_tensor(self.obs_moments.std, dtype=torch.float32))
 
     def relabel(self, rows: Rollout) -> np.ndarray:
         """Replace the buffer's rewards by f − α·log π (or g − α·log π), plus the absorbing

@@ -56,8 +56,6 @@ class DiscriminatorRounds:
     disc_sample_ratio: float
     disc_batch_size: int
     replay_current_share: float | None
-    absorbing_weight: str
-    time_limit: int | None
     model: Any
 
     @property
@@ -65,20 +63,6 @@ class DiscriminatorRounds:
         """The algorithm being trained (checked to be on-policy at set-up)."""
         assert isinstance(self.model, OnPolicyAlgorithm)
         return self.model
-
-    @property
-    def uses_absorbing(self) -> bool:
-        """Whether the reward model has an absorbing state (a resumed run keeps its own)."""
-        return self.reward_net is not None and self.reward_net.config.absorbing
-
-    def _absorbing_weights(self, lengths: Sequence[int]) -> np.ndarray | None:
-        """Per terminated episode of these lengths, the weight of its absorbing row."""
-        if self.absorbing_weight == "episode":
-            return None
-        assert self.reward_net is not None
-        gamma = self.reward_net.config.gamma
-        horizon = self.time_limit or round(1.0 / (1.0 - gamma))
-        return np.maximum(horizon - np.asarray(lengths, np.float32), 1.0)
 
     def _tensors(self, rows: Rollout, keys: Sequence[str]) -> list[torch.Tensor]:
         return [torch.as_tensor(rows[k], device=self.device) for k in keys]

@@ -1,0 +1,141 @@
+"""What an AIRL run builds before its first rollout: the reward model's configuration from
+the spaces and the options, the network with its input scaling, its trainer and minibatch
+generator, the rollout recorder, and the expert rows with their absorbing states; and the
+running scale's updates. A mixin of ``AIRLCallback``, which owns the attributes it reads.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.vec_env import VecNormalize
+
+from airl_wrappers.demonstrations import Demonstrations
+from airl_wrappers.discriminator import DiscriminatorTrainer
+from airl_wrappers.obs_scaling import RunningMoments, initial_scale
+from airl_wrappers.recorder import RolloutRecorder
+from airl_wrappers.replay import Rollout, rollout_rows, with_absorbing_rows
+from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
+from airl_wrappers.spaces import action_dim, obs_dim
+
+
+class RewardModelSetup:
+    """Builds ``reward_net``, ``trainer``, ``recorder`` and the expert rows (fresh, or for a
+    checkpoint's pending state)."""
+
+    reward_net: RewardNet | GAILNet | None
+    trainer: DiscriminatorTrainer | None
+    generator: torch.Generator
+    obs_moments: RunningMoments | None
+    demonstrations: Demonstrations
+    obs_space: spaces.Space[Any]
+    act_space: spaces.Space[Any]
+    device: torch.device
+    gamma: float | None
+    absorbing: bool
+    discriminator: str
+    state_only: bool
+    g_hidden: tuple[int, ...]
+    h_hidden: tuple[int, ...]
+    obs_scaling: str
+    disc_lr: float
+    disc_weight_decay: float
+    disc_grad_penalty: float
+    seed: int | None
+    _pending_state: dict[str, Any] | None
+    model: Any  # the on-policy algorithm (checked at set-up)
+    vec_normalize: VecNormalize | None
+    recorder: RolloutRecorder
+    _apply_state: Callable[[dict[str, Any]], None]  # CallbackState's
+    absorbing_weight: str
+    time_limit: int | None
+
+    @property
+    def uses_absorbing(self) -> bool:
+        """Whether the reward model has an absorbing state (a resumed run keeps its own)."""
+        return self.reward_net is not None and self.reward_net.config.absorbing
+
+    def _absorbing_weights(self, lengths: Sequence[int]) -> np.ndarray | None:
+        """Per terminated episode of these lengths, the weight of its absorbing row."""
+        if self.absorbing_weight == "episode":
+            return None
+        assert self.reward_net is not None
+        gamma = self.reward_net.config.gamma
+        horizon = self.time_limit or round(1.0 / (1.0 - gamma))
+        return np.maximum(horizon - np.asarray(lengths, np.float32), 1.0)
+
+    def _new_config(self) -> RewardNetConfig:
+        gamma = float(self.model.gamma if self.gamma is None else self.gamma)
+        if self.absorbing and not gamma < 1.0:
+            raise ValueError(
+                f"absorbing states need a discount below 1, and gamma is {gamma}: pass "
+                "AIRLCallback(gamma=0.99), or absorbing=False for an env that never terminates"
+            )
+        dims = obs_dim(self.obs_space), action_dim(self.act_space)
+        if self.discriminator == "gail":
+            hidden = self.g_hidden or (32, 32)
+            return RewardNetConfig(*dims, False, gamma, hidden, (), "gail", self.absorbing)
+        return RewardNetConfig(
+            *dims, self.state_only, gamma, self.g_hidden, self.h_hidden, absorbing=self.absorbing
+        )
+
+    def _build(self, config: RewardNetConfig) -> None:
+        assert isinstance(self.obs_space, spaces.Box)
+        expert_obs = np.concatenate([ep.obs for ep in self.demonstrations.episodes])
+        mean, std = initial_scale(self.obs_scaling, self.obs_space, expert_obs)
+        if self.obs_scaling == "running":
+            self.obs_moments = RunningMoments(config.obs_dim)
+            self.obs_moments.update(expert_obs)
+        with torch.random.fork_rng(devices=[]):
+            if self.seed is not None:
+                torch.manual_seed(self.seed)
+            self.reward_net = make_net(config, mean, std)
+        self.reward_net.to(self.device)
+        self.trainer = DiscriminatorTrainer(
+            self.reward_net,
+            lr=self.disc_lr,
+            weight_decay=self.disc_weight_decay,
+            grad_penalty=self.disc_grad_penalty,
+            generator=self.generator,
+        )
+        if self._pending_state is None:
+            # Only a fresh run draws a seed: a resumed one restores its generator, and drawing
+            # from the global RNG here would shift every random stream after the resume.
+            seed = self.seed if self.seed is not None else int(torch.randint(2**31, ()).item())
+            self.generator.manual_seed(seed)
+        else:
+            self._apply_state(self._pending_state)
+            self._pending_state = None
+
+    def _update_scale(self, obs: np.ndarray) -> None:
+        assert self.obs_moments is not None and self.reward_net is not None
+        self.obs_moments.update(obs)
+        net = self.reward_net
+        net.obs_mean.copy_(torch.as_tensor(self.obs_moments.mean, dtype=torch.float32))
+        net.obs_std.copy_(torch.as_tensor(self.obs_moments.std, dtype=torch.float32))
+
+    def _allocate(self) -> None:
+        act_shape = tuple(self.act_space.shape or ())
+        self.recorder = RolloutRecorder(
+            self.model.n_steps,
+            self.model.n_envs,
+            obs_dim(self.obs_space),
+            act_shape,
+            self.vec_normalize,
+        )
+
+    def _expert_rows(self) -> Rollout:
+        """The demonstrations as discriminator rows, with absorbing rows where they apply."""
+        expert = self.demonstrations.transitions()
+        # Demonstrations hold the executed actions: log π sees those too.
+        rows = rollout_rows(
+            self.act_space, expert.obs, expert.next_obs, expert.terminated, expert.acts, expert.acts
+        )
+        if not self.uses_absorbing:
+            return rows
+        ended = [len(ep) for ep in self.demonstrations.episodes if ep.terminated]
+        return with_absorbing_rows(rows, self._absorbing_weights(ended))
