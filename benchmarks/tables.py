@@ -2,6 +2,9 @@
 
     python -m benchmarks.tables              # reads docs/results/{transfer,imitation}_*.json
 
+A column whose current run sits elsewhere is read from there (``CURRENT``): the maze's from
+``maze_defaults/``, the package defaults' run.
+
 Each cell is "mean ± std over seeds (normalised score)"; a "—" means that summary has not been
 produced yet. The paper's cells are its Tables 1 and 2 (means over 5 runs, no std given); Table 2's
 normalised score is computed from its own expert and random rows, Table 1 gives no random return.
@@ -75,9 +78,16 @@ def _table(columns: list[str], ours: dict[str, dict[str, Any]], paper: dict[str,
     return "\n".join(lines)
 
 
+# Where a column's current run lives when it is not the top-level summary: the maze's is the
+# package defaults' run of session 8; ``transfer_pointmaze.json`` stays the first defaults'.
+CURRENT = {"transfer_pointmaze": "maze_defaults/transfer_pointmaze"}
+
+
 def _load(directory: Path, name: str) -> dict[str, Any]:
-    path = directory / f"{name}.json"
-    return json.loads(path.read_text()) if path.is_file() else {}
+    for path in (directory / f"{CURRENT.get(name, name)}.json", directory / f"{name}.json"):
+        if path.is_file():
+            return dict(json.loads(path.read_text()))
+    return {}
 
 
 def render(directory: Path) -> str:

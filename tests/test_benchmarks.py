@@ -379,6 +379,12 @@ def test_tables_put_our_summary_beside_the_papers_numbers(tmp_path: Path) -> Non
     # Table 2: ours, then the paper's -226.0 normalised by its own expert and random rows.
     assert table_2[1:3] == ["-200.00 ± 10.00 (0.90)", "-226.00 (0.90)"]
     assert table_2[3] == "—" and table_1[1:3] == ["—", "-29.90"]  # no Ant, no maze summary
+    old, new = (dict(row, mean=mean) for mean in (-30.0, -27.0))
+    (tmp_path / "transfer_pointmaze.json").write_text(json.dumps({"gail": old}))
+    assert "| GAIL, policy transfer | -30.00 ± 10.00" in tables.render(tmp_path)
+    (tmp_path / "maze_defaults").mkdir()
+    (tmp_path / "maze_defaults" / "transfer_pointmaze.json").write_text(json.dumps({"gail": new}))
+    assert "| GAIL, policy transfer | -27.00 ± 10.00" in tables.render(tmp_path)  # the current run
 
 
 def test_train_experts_other_algo_and_sampled_demos_reproduce(tmp_path: Path) -> None:
