@@ -135,6 +135,12 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
             selection seed 10): re-optimised 1.00 with "horizon", 0.19 with "episode", whose
             rarely drawn absorbing row kept r_abs near 0, above many states the policy lived
             in, so a fresh learner found ending early worth it.
+        absorbing_log_pi: the log π the discriminator gives the absorbing state's action, its
+            logit being r_abs − log π. ``"zero"``: a single action (log π = 0). ``"mean"``: the
+            policy's mean log π over the live rows it draws that round, for both classes. A
+            live row's f absorbs log π's scale (several units per step for a wide Gaussian),
+            so with ``"zero"`` r_abs can sit far above g, and ending at once pays: Hopper's g
+            averaged −7.5 per step on the expert's states against r_abs −0.42.
         seed: seeds the reward model's initialisation and minibatch sampling.
         save_reward_path: where to write the reward file when training ends (handy where no
             code runs after ``learn``, e.g. rl-zoo3's ``callback:`` entries).
@@ -167,6 +173,7 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
         replay_current_share: float | None = None,
         absorbing: bool = True,
         absorbing_weight: Literal["episode", "horizon"] = "horizon",
+        absorbing_log_pi: Literal["zero", "mean"] = "zero",
         seed: int | None = None,
         save_reward_path: str | os.PathLike[str] | None = None,
         save_reward_every: int | None = None,
@@ -201,6 +208,7 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
         self.replay_current_share = replay_current_share
         self.absorbing = bool(absorbing)
         self.absorbing_weight = one_of("absorbing_weight", absorbing_weight, ("episode", "horizon"))
+        self.absorbing_log_pi = one_of("absorbing_log_pi", absorbing_log_pi, ("zero", "mean"))
         self.seed = seed
         self.save_reward_path = save_reward_path
         if save_reward_every is not None and (save_reward_every < 1 or save_reward_path is None):

@@ -52,6 +52,7 @@ class DiscriminatorRounds:
     act_space: spaces.Space[Any]
     vec_normalize: VecNormalize | None
     log_pi: str
+    absorbing_log_pi: str
     disc_updates: int | None
     disc_sample_ratio: float
     disc_batch_size: int
@@ -88,7 +89,12 @@ class DiscriminatorRounds:
         obs, acts, next_obs, terminated, absorbing = self._tensors(
             rows, ("obs", "g_acts", "next_obs", "terminated", "absorbing")
         )
-        return Batch(obs, acts, next_obs, terminated, self._log_pi(rows), absorbing)
+        log_pi = self._log_pi(rows)
+        # The absorbing state's action: one (log π = 0), or, with absorbing_log_pi="mean", the
+        # policy's mean log π over its live rows, so r_abs is on the scale of g (which absorbs
+        # log π's scale); set in `train_discriminator`, the same for both classes.
+        log_pi = torch.where(absorbing.bool(), torch.zeros_like(log_pi), log_pi)
+        return Batch(obs, acts, next_obs, terminated, log_pi, absorbing)
 
     def train_discriminator(self) -> dict[str, float]:
         """``disc_updates`` steps on expert vs replayed policy samples; mean metrics.
@@ -103,6 +109,11 @@ class DiscriminatorRounds:
         policy = self._batch(
             self.replay.sample(n * size, self.generator, self.replay_current_share)
         )
+        if self.absorbing_log_pi == "mean":
+            live = policy.absorbing == 0
+            mean = policy.log_pi[live].mean() if live.any() else policy.log_pi.new_zeros(())
+            for batch in (expert, policy):
+                batch.log_pi = torch.where(batch.absorbing.bool(), mean, batch.log_pi)
         totals: dict[str, float] = {}
         for i in range(n):
             rows = slice(i * size, (i + 1) * size)

@@ -19,7 +19,9 @@ class Batch:
     """Transitions as tensors; ``acts`` is what g sees, ``log_pi`` the current log π(a|s).
 
     Rows flagged ``absorbing`` (1.0) stand for the absorbing state after a termination: their
-    logit is the network's ``absorbing_logit``, whatever their other columns hold.
+    f is the network's ``absorbing_logit`` r_abs, whatever their other columns hold, so their
+    logit is r_abs − ``log_pi``, the log π the absorbing state's action is given (0 for a
+    single action).
     """
 
     obs: torch.Tensor
@@ -135,15 +137,13 @@ class DiscriminatorTrainer:
         return self.logits_and_gradient_norm2(batch)[1]
 
     def logits(self, batch: Batch) -> torch.Tensor:
-        """log D − log(1 − D) per row: f − log π (AIRL) or d(s, a) (GAIL); the absorbing
-        state's own logit in absorbing rows."""
+        """log D − log(1 − D) per row: f − log π (AIRL) or d(s, a) (GAIL); in absorbing rows
+        r_abs − log π (AIRL) or r_abs (GAIL)."""
         net = self.reward_net
         if isinstance(net, GAILNet):
-            logits = net.logits(batch.obs, batch.acts)
-        else:
-            f = net.f(batch.obs, batch.acts, batch.next_obs, batch.terminated)
-            logits = airl_logits(f, batch.log_pi)
-        return net.absorbing_rows(logits, batch.absorbing)
+            return net.absorbing_rows(net.logits(batch.obs, batch.acts), batch.absorbing)
+        f = net.f(batch.obs, batch.acts, batch.next_obs, batch.terminated)
+        return airl_logits(net.absorbing_rows(f, batch.absorbing), batch.log_pi)
 
     def step(self, expert: Batch, policy: Batch) -> dict[str, float]:
         """One gradient step; returns the loss and each class's accuracy before the step."""

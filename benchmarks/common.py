@@ -110,6 +110,7 @@ def add_common_flags(parser: argparse.ArgumentParser) -> None:
     add("--replay-iterations", type=positive_int, help="rollouts the replay holds (K)")
     add("--log-pi", choices=("clipped", "sampled"), help="log π of the executed or sampled action")
     add("--absorbing-weight", choices=("episode", "horizon"), help="weight of absorbing rows")
+    add("--absorbing-log-pi", choices=("zero", "mean"), help="log π of the absorbing action")
     add("--n-steps", type=positive_int, help="TRPO steps per env per update (batch / envs)")
     add("--eval-episodes", type=positive_int, default=20, help="episodes per final score")
     add("--checkpoints", type=positive_int, default=10, help="checkpoints per training phase")
@@ -132,6 +133,7 @@ AIRL_FLAGS = (
     "replay_iterations",
     "log_pi",
     "absorbing_weight",
+    "absorbing_log_pi",
 )
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import warnings
 from typing import Any
 
@@ -20,6 +21,7 @@ from airl_wrappers import (
     load_reward,
     snapshot_path,
 )
+from airl_wrappers.discriminator import Batch
 from airl_wrappers.metrics import pearson
 from airl_wrappers.policy_density import clipped_gaussian_log_prob
 from airl_wrappers.reward_net import RewardNet
@@ -250,6 +252,31 @@ def test_each_terminated_expert_episode_visits_the_absorbing_state_once(
     assert len(airl.expert["obs"]) == steps + 3 * absorbing
     assert airl.expert["absorbing"].sum() == 3 * absorbing
     assert not airl.expert["absorbing"][:steps].any()  # appended after the real rows
+
+
+@pytest.mark.parametrize("absorbing_log_pi", ["zero", "mean"])
+def test_the_absorbing_action_gets_zero_or_the_policys_mean_log_pi(absorbing_log_pi: str) -> None:
+    # Pushing right topples the pole, and a random policy falls within a 64-step rollout: both
+    # classes hold absorbing rows.
+    demos = collect_demonstrations(lambda obs: 1, gym.make("CartPole-v1"), 3, seed=0)
+    model = PPO("MlpPolicy", make_vec_env("CartPole-v1", seed=0), n_steps=64, n_epochs=1, seed=0)
+    airl = AIRLCallback(demos, seed=0, disc_batch_size=32, absorbing_log_pi=absorbing_log_pi)
+    airl.init_callback(model)
+    assert airl.trainer is not None
+    seen: list[tuple[Any, Any]] = []
+    step = airl.trainer.step
+    airl.trainer.step = lambda e, p: seen.append((e, p)) or step(e, p)  # type: ignore[method-assign]
+    learn(model, airl)
+    # One round: its steps' rows together are the rows it drew for each class.
+    expert, policy = (functools.reduce(Batch.cat, (pair[i] for pair in seen)) for i in (0, 1))
+    mean = float(policy.log_pi[policy.absorbing == 0].mean())
+    mean = mean if absorbing_log_pi == "mean" else 0.0
+    for batch in (expert, policy):
+        ends = batch.absorbing.bool()
+        torch.testing.assert_close(batch.log_pi[ends], torch.full((int(ends.sum()),), mean))
+        assert (batch.log_pi[~ends] < 0).all()  # the live rows keep their own log π
+    assert policy.absorbing.any() and expert.absorbing.any()
+    assert mean < -0.5 or absorbing_log_pi == "zero"  # two actions: log π near log ½
 
 
 def test_absorbing_states_change_nothing_where_no_episode_terminates(

@@ -262,3 +262,25 @@ def test_accuracies_by_hand() -> None:
     )
     assert metrics["expert_acc"] == 0.75  # logits 0.77, 0.97, −0.23, 1.17
     assert metrics["policy_acc"] == 0.5  # logits −0.23, 0.57, −0.53, 0.87
+
+
+def test_an_absorbing_rows_logit_is_r_abs_minus_its_log_pi() -> None:
+    # By hand: f(s) = g(s) − h(s) for a live terminating row; r_abs = 0.7 for absorbing rows,
+    # each less its own log π (AIRL); GAIL's absorbing rows take r_abs alone.
+    net = RewardNet(RewardNetConfig(obs_dim=1, act_dim=1, gamma=0.9, absorbing=True))
+    assert net.absorbing_logit is not None
+    with torch.no_grad():
+        net.absorbing_logit.fill_(0.7)
+    obs, log_pi = torch.tensor([[0.3], [0.0], [0.0]]), torch.tensor([-1.5, -2.0, 0.0])
+    flags, ones = torch.tensor([0.0, 1.0, 1.0]), torch.ones(3)
+    batch = Batch(obs, torch.zeros(3, 1), obs, ones, log_pi, flags)
+    with torch.no_grad():
+        logits = DiscriminatorTrainer(net).logits(batch)
+        live = net.g(obs[:1]) - net.h(obs[:1]) + 1.5
+    torch.testing.assert_close(logits, torch.cat([live, torch.tensor([2.7, 0.7])]))
+    gail = GAILNet(RewardNetConfig(obs_dim=1, act_dim=1, gamma=0.9, absorbing=True))
+    assert gail.absorbing_logit is not None
+    with torch.no_grad():
+        gail.absorbing_logit.fill_(0.7)
+        logits = DiscriminatorTrainer(gail).logits(batch)
+    torch.testing.assert_close(logits[1:], torch.tensor([0.7, 0.7]))
