@@ -48,7 +48,7 @@ class LearnedRewardVecEnvWrapper(VecEnvWrapper):
         if self._obs is None:
             raise RuntimeError("call reset() before step()")
         acts = None if self.reward.state_only else self._actions
-        truncated = [info.get("TimeLimit.truncated", False) for info in infos]
+        truncated = [info.get("TimeLimit.truncated") for info in infos]
         terminated = np.asarray(dones, dtype=bool) & ~np.asarray(truncated, dtype=bool)
         next_obs = None
         if self.shaped:

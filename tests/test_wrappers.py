@@ -86,8 +86,13 @@ def test_passes_check_env_and_works_in_make_vec_env(pendulum_reward: Path) -> No
     assert rewards.shape == (2,) and all("env_reward" in i for i in infos)
 
 
-@pytest.mark.parametrize("shaped", [False, True])
-def test_vec_wrapper_matches_per_env_wrapper(pendulum_reward: Path, shaped: bool) -> None:
+@pytest.mark.parametrize(("shaped", "state_only"), [(False, True), (True, True), (False, False)])
+def test_vec_wrapper_matches_per_env_wrapper(
+    tmp_path: Path, pendulum_reward: Path, shaped: bool, state_only: bool
+) -> None:
+    if not state_only:  # g(s, a): the batched wrapper must pass each env's action on
+        pendulum_reward = reward_file(tmp_path / "sa.airl", "Pendulum-v1", state_only=False)
+
     def fns(wrapped: bool) -> list:  # type: ignore[type-arg]
         def make(i: int):  # type: ignore[no-untyped-def]
             def thunk() -> gym.Env:  # type: ignore[type-arg]
@@ -114,6 +119,13 @@ def test_vec_wrapper_matches_per_env_wrapper(pendulum_reward: Path, shaped: bool
         np.testing.assert_allclose(r1, r2, rtol=1e-6)
         np.testing.assert_array_equal(d1, d2)
         assert [i["env_reward"] for i in i1] == pytest.approx([i["env_reward"] for i in i2])
+
+
+def test_vec_wrapper_checks_the_spaces_unless_told_not_to(pendulum_reward: Path) -> None:
+    with pytest.raises(SpaceMismatchError, match="observation space differs"):
+        LearnedRewardVecEnvWrapper(DummyVecEnv([lambda: gym.make("CartPole-v1")]), pendulum_reward)
+    venv = DummyVecEnv([lambda: gym.make("CartPole-v1")])
+    LearnedRewardVecEnvWrapper(venv, pendulum_reward, check_spaces=False)  # the user's call
 
 
 def test_vec_wrapper_refuses_vecnormalize(pendulum_reward: Path) -> None:
