@@ -1,6 +1,7 @@
 """Mutation score of the core modules that have unit tests of their own, per module.
 
     python -m benchmarks.mutation_units            # about 10 minutes on 2 cores
+    python -m benchmarks.mutation_units --modules wrappers vec_wrapper reward_file
 
 ``make mutation`` mutates every core module against the callback's training tests too, which
 takes hours. This run scopes mutmut to the modules below, each against its own fast test
@@ -21,18 +22,23 @@ import subprocess
 import sys
 from pathlib import Path
 
-UNITS = {
-    "reward_net": "tests/test_reward_net.py",
-    "discriminator": "tests/test_discriminator.py",
-    "replay": "tests/test_replay.py",
-    "gae": "tests/test_gae.py",
-    "recorder": "tests/test_recorder.py",
+# Each module and the fast test files that test it (the bad-input tests are its error paths).
+UNITS: dict[str, tuple[str, ...]] = {
+    "reward_net": ("tests/test_reward_net.py",),
+    "discriminator": ("tests/test_discriminator.py",),
+    "replay": ("tests/test_replay.py",),
+    "gae": ("tests/test_gae.py",),
+    "recorder": ("tests/test_recorder.py",),
+    "wrappers": ("tests/test_wrappers.py", "tests/test_robustness.py"),
+    "vec_wrapper": ("tests/test_wrappers.py", "tests/test_robustness.py"),
+    "reward_file": ("tests/test_reward_file.py", "tests/test_robustness.py"),
 }
 
 
 def scoped_config(names: list[str]) -> str:
     modules = ", ".join(f'"airl_wrappers/{name}.py"' for name in names)
-    tests = ", ".join(f'"{UNITS[name]}"' for name in names)
+    paths = dict.fromkeys(path for name in names for path in UNITS[name])
+    tests = ", ".join(f'"{path}"' for path in paths)
     return (
         "[tool.mutmut]\n"
         'source_paths = ["airl_wrappers/"]\n'
@@ -73,7 +79,9 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--work", type=Path, default=Path("build/mutation-units"))
     parser.add_argument("--max-children", type=int, default=2)
-    parser.add_argument("--modules", nargs="+", choices=sorted(UNITS), default=list(UNITS))
+    # By default the five with unit tests of their own that session 10 measured.
+    first = ["reward_net", "discriminator", "replay", "gae", "recorder"]
+    parser.add_argument("--modules", nargs="+", choices=sorted(UNITS), default=first)
     args = parser.parse_args(argv)
     root = Path.cwd()
     prepare(root, args.work, args.modules)
