@@ -39,7 +39,7 @@ def step_rewards(
     acts: np.ndarray | None,
     next_obs: np.ndarray | None,
     terminated: np.ndarray,
-    shaped: bool = False,
+    shaped: bool,
 ) -> np.ndarray:
     """The wrappers' reward of a batch of steps: g(s[, a]), or with ``shaped`` f of Eq. (4),
     g + γ·h(s′) − h(s) with h(s′) zeroed at a true termination; plus the absorbing-state

@@ -40,6 +40,7 @@ def test_round_trip_is_bit_identical(saved: tuple[Path, RewardNet]) -> None:
     assert reward.gamma == 0.95 and not reward.state_only
     assert reward.observation_space == OBS and reward.action_space == ACT
     assert reward.metadata["extra"] == {"note": "x"}
+    assert reward.metadata["package_version"] == rf._package_version()  # who wrote it
     # single observations give a scalar
     assert np.asarray(reward(obs[0], acts[0])).shape == ()
 
@@ -123,3 +124,13 @@ def test_the_absorbing_reward_survives_the_round_trip(tmp_path: Path) -> None:
     assert loaded.absorbing_value == pytest.approx(0.95 * 0.5 / 0.05)
     plain = load_reward(rf.save_reward_file(tmp_path / "p.airl", make_net(), OBS, ACT))
     assert plain.absorbing_value == 0.0
+
+
+def test_a_state_action_reward_names_missing_or_miscounted_actions(
+    saved: tuple[Path, RewardNet],
+) -> None:
+    reward, obs = load_reward(saved[0]), np.zeros((3, 3), np.float32)
+    with pytest.raises(ValueError, match="^this reward is state-action: pass the actions too$"):
+        reward(obs)
+    with pytest.raises(ValueError, match="^2 actions for 3 observations$"):
+        reward(obs, np.zeros((2, 1), np.float32))

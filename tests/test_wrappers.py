@@ -20,6 +20,7 @@ from airl_wrappers import (
 )
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
+from airl_wrappers.wrappers import step_rewards
 
 
 def reward_file(path: Path, env_id: str, state_only: bool = True) -> Path:
@@ -219,3 +220,22 @@ def test_shaped_reward_is_f_with_h_zeroed_only_at_a_true_termination(tmp_path: P
         plain.reset(seed=0)
         first = plain.step(1)[1]
         assert first == pytest.approx(1.0) and rewards[0] != pytest.approx(1.0)
+
+
+def test_step_rewards_pay_the_tail_on_terminated_rows_only_and_shaping_sees_the_actions(
+    tmp_path: Path,
+) -> None:
+    # Two rows, the second truly terminated: g = 1 on both, the tail −18 on the second only.
+    reward = load_reward(absorbing_reward_file(tmp_path / "abs.airl", -2.0))
+    obs = np.zeros((2, 4), np.float32)
+    paid = step_rewards(reward, obs, None, None, np.array([False, True]), shaped=False)
+    np.testing.assert_allclose(paid, [1.0, 1.0 - 18.0], rtol=1e-6)
+    # A state-action reward, shaped: f(s, a, s') of the actions given, by the reward's own f.
+    sa = load_reward(reward_file(tmp_path / "sa.airl", "CartPole-v1", state_only=False))
+    rng = np.random.default_rng(0)
+    obs, next_obs = rng.normal(size=(2, 2, 4)).astype(np.float32)
+    acts, ended = np.array([0, 1]), np.array([False, False])
+    expected = sa.f(obs, acts, next_obs, ended)
+    shaped = step_rewards(sa, obs, acts, next_obs, ended, shaped=True)
+    np.testing.assert_allclose(shaped, expected, rtol=1e-6)
+    assert not np.allclose(expected, sa.f(obs, 1 - acts, next_obs, ended))  # the actions matter
