@@ -134,3 +134,34 @@ def test_a_state_action_reward_names_missing_or_miscounted_actions(
         reward(obs)
     with pytest.raises(ValueError, match="^2 actions for 3 observations$"):
         reward(obs, np.zeros((2, 1), np.float32))
+
+
+def test_each_bad_file_gets_its_whole_message(saved: tuple[Path, RewardNet]) -> None:
+    # The message names the file, the problem and the fix, word for word.
+    path, _ = saved
+    blob = path.read_bytes()
+    header_len = int.from_bytes(blob[:8], "little")
+    resave = "Re-save it with AIRLCallback.save_reward()."
+    other = "Pass a file written by AIRLCallback.save_reward()."
+    stored = rf.read_reward_file(path)[0]["sha256"]
+    cases = {
+        b"": "only 0 bytes, the file is truncated. " + resave,
+        blob[:7]: "only 7 bytes, the file is truncated. " + resave,
+        b"PK\x03\x04" + bytes(20): "not an airl-wrappers reward file (no safetensors header). "
+        + other,
+        blob[: 8 + header_len]: "checksum mismatch: the file was truncated, corrupted or "
+        "edited after it was written. " + resave,
+        blob[: 8 + header_len - 1]: f"the file is truncated ({8 + header_len - 1} bytes, header "
+        f"alone needs {8 + header_len}). " + resave,
+        blob.replace(stored.encode(), b"0" * 64): "checksum mismatch: the file was truncated, "
+        "corrupted or edited after it was written. " + resave,
+    }
+    for content, message in cases.items():
+        path.write_bytes(content)
+        with pytest.raises(RewardFileError) as error:
+            rf.read_reward_file(path)
+        assert str(error.value) == f"reward file {path}: {message}"
+    path.unlink()
+    with pytest.raises(RewardFileError) as error:
+        rf.read_reward_file(path)
+    assert str(error.value) == f"reward file {path}: no such file. Check the path."
