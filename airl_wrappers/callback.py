@@ -139,8 +139,10 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
             logit being r_abs − log π. ``"zero"``: a single action (log π = 0). ``"mean"``: the
             policy's mean log π over the live rows it draws that round, for both classes. A
             live row's f absorbs log π's scale (several units per step for a wide Gaussian),
-            so with ``"zero"`` r_abs can sit far above g, and ending at once pays: Hopper's g
-            averaged −7.5 per step on the expert's states against r_abs −0.42.
+            so with ``"zero"`` r_abs can sit far above g (Hopper, one seed: g −7.5 per step on
+            the expert's states, r_abs −0.42). Measured, ``"mean"`` did not help: Hopper (seed
+            10, 300k + 300k) re-optimised to 0.07 of the expert against 0.25 with ``"zero"``;
+            CartPole to 1.00 with either.
         seed: seeds the reward model's initialisation and minibatch sampling.
         save_reward_path: where to write the reward file when training ends (handy where no
             code runs after ``learn``, e.g. rl-zoo3's ``callback:`` entries).
