@@ -142,7 +142,7 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
             so with ``"zero"`` r_abs can sit far above g (Hopper, one seed: g −7.5 per step on
             the expert's states, r_abs −0.42). Measured, ``"mean"`` did not help: Hopper (seed
             10, 300k + 300k) re-optimised to 0.07 of the expert against 0.25 with ``"zero"``;
-            CartPole to 1.00 with either.
+            CartPole (seed 10) to 1.00 with "mean", as the defaults do on seeds 0–2.
         seed: seeds the reward model's initialisation and minibatch sampling.
         save_reward_path: where to write the reward file when training ends (handy where no
             code runs after ``learn``, e.g. rl-zoo3's ``callback:`` entries).
