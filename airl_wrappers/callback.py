@@ -52,6 +52,8 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
     by the space's bounds, 4 discriminator samples per env step, and the policy trained on
     g − α·log π with App. D's α = 0.1, with which the AIRL policy imitates as well. Scored
     once on the test maze, the saved state-only reward re-optimises to 0.99 of the oracle.
+    They were chosen inside TRPO: with rl-zoo3's tuned PPO on Pendulum the AIRL policy reached
+    0.65 of the expert and no saved reward re-optimised (docs/faq.md, "TRPO or PPO?").
 
     Args:
         demonstrations: expert `Demonstrations`, or a path: our ``.npz``, imitation's
