@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -165,3 +166,25 @@ def test_each_bad_file_gets_its_whole_message(saved: tuple[Path, RewardNet]) -> 
     with pytest.raises(RewardFileError) as error:
         rf.read_reward_file(path)
     assert str(error.value) == f"reward file {path}: no such file. Check the path."
+
+
+def test_headers_that_are_not_ours_get_their_whole_message(tmp_path: Path) -> None:
+    from safetensors.numpy import save
+
+    def message(meta: dict[str, object]) -> str:
+        path = tmp_path / "x.airl"
+        path.write_bytes(save({"w": np.zeros(2, np.float32)}, {rf._META_KEY: json.dumps(meta)}))
+        with pytest.raises(RewardFileError) as error:
+            rf.read_reward_file(path)
+        prefix = f"reward file {path}: "
+        assert str(error.value).startswith(prefix)
+        return str(error.value)[len(prefix) :]
+
+    other = "Pass a file written by AIRLCallback.save_reward()."
+    assert message({"format": "npz"}) == (
+        f"not an airl-wrappers reward file (format 'npz'). {other}"
+    )
+    resave = "Re-save it with AIRLCallback.save_reward()."
+    assert message({"format": rf.FORMAT}) == f"its checksum is missing. {resave}"
+    wrong = "checksum mismatch: the file was truncated, corrupted or edited after it was written"
+    assert message({"format": rf.FORMAT, "sha256": "ab" * 32}) == f"{wrong}. {resave}"
