@@ -78,8 +78,9 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
             of a Gaussian policy. ``"clipped"``: of the action the env executed, under the
             Gaussian clipped to the bounds (a point mass on each bound), so a policy cannot
             buy entropy with samples beyond the bounds that all execute the same action.
-            ``"sampled"``: of the unclipped sample, as SB3 stores it. Other spaces and
-            distributions always use SB3's own log π.
+            ``"sampled"``: of the unclipped sample, as SB3 stores it. gSDE's (unsquashed)
+            Gaussian counts as Gaussian; other spaces and distributions always use SB3's own
+            log π.
         policy_reward: ``"f"`` trains the policy on f − α·log π (Alg. 1). ``"g"`` trains it on
             g − α·log π, as the authors' released code does by default: f − g is shaping by the
             potential h with the policy's own γ, so both have the same optimal policy, but with

@@ -2,8 +2,8 @@
 
 Which action's log π: the one the env *executed* under the Gaussian clipped to the bounds
 (`clipped_gaussian_log_prob`), or the one the policy *sampled*, as SB3 stores it. Only a
-diagonal Gaussian policy on a Box space has a difference to make; every other policy uses
-SB3's own log π.
+diagonal Gaussian policy on a Box space (gSDE's included) has a difference to make; every
+other policy uses SB3's own log π.
 """
 
 from __future__ import annotations
@@ -13,7 +13,10 @@ from typing import Any
 import numpy as np
 import torch
 from gymnasium import spaces
-from stable_baselines3.common.distributions import DiagGaussianDistribution
+from stable_baselines3.common.distributions import (
+    DiagGaussianDistribution,
+    StateDependentNoiseDistribution,
+)
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -25,8 +28,12 @@ Rows = dict[str, np.ndarray]
 def uses_clipped_log_pi(
     policy: ActorCriticPolicy, act_space: spaces.Space[Any], log_pi: str
 ) -> bool:
-    """Whether ``log_pi="clipped"`` applies: a diagonal Gaussian policy on a Box space."""
-    gaussian = isinstance(policy.action_dist, DiagGaussianDistribution)
+    """Whether ``log_pi="clipped"`` applies: a diagonal Gaussian policy on a Box space, or
+    gSDE's (per step a diagonal Gaussian too) unless it squashes its actions into the bounds."""
+    dist = policy.action_dist
+    gaussian = isinstance(dist, DiagGaussianDistribution) or (
+        isinstance(dist, StateDependentNoiseDistribution) and dist.bijector is None
+    )
     return log_pi == "clipped" and gaussian and isinstance(act_space, spaces.Box)
 
 

@@ -69,6 +69,27 @@ def test_clipped_log_pi_enters_the_policy_reward(pendulum_demos: Demonstrations)
     )
 
 
+def test_clipped_log_pi_applies_to_gsde_policies(pendulum_demos: Demonstrations) -> None:
+    # gSDE's per-step distribution is a diagonal Gaussian too: the executed action's clipped
+    # density, not the sample's, as for the plain Gaussian above.
+    env = make_vec_env("Pendulum-v1", seed=0)
+    kwargs = {"log_std_init": 1.0}
+    model = TRPO(
+        "MlpPolicy", env, n_steps=64, batch_size=64, seed=0, use_sde=True, policy_kwargs=kwargs
+    )
+    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, log_pi="clipped")
+    learn(model, airl)
+    assert airl._clipped_log_pi()
+    rows = airl.replay.rollouts[-1]
+    executed = torch.as_tensor(rows["g_acts"])
+    assert (executed.abs() == 2).float().mean() > 0.2
+    with torch.no_grad():
+        normal = model.policy.get_distribution(torch.as_tensor(rows["obs"])).distribution
+        bound = torch.tensor([2.0])
+        expected = clipped_gaussian_log_prob(normal.mean, normal.stddev, executed, -bound, bound)
+    torch.testing.assert_close(airl._log_pi(rows), expected)
+
+
 def test_discriminator_budget_scales_with_the_rollout(pendulum_demos: Demonstrations) -> None:
     # 2 envs x 16 steps = 32 rows, ratio 2 -> 64 samples a round in batches of 16: 4 steps.
     for n_envs, n_steps, expected in ((2, 16, 4), (1, 64, 8)):
