@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import replace
 from typing import Any
 
 import torch
@@ -111,13 +110,20 @@ def main(argv: list[str] | None = None) -> int:
     def run(index: int) -> Record:
         seed = args.first_seed + index
         root = grid.workdir / "airl" / f"seed{seed}"
+        reward = root / "reward.airl"
         kwargs = {"demonstrations": str(demos), "seed": seed} | overrides
         if args.snapshot_every:  # saving changes nothing the run computes: not a setting
             kwargs |= {"save_reward_every": args.snapshot_every}
-            kwargs |= {"save_reward_path": str(root / "reward.airl")}
-        reward = root / "reward.airl"
-        phase = Phase(args.env, args.steps, trpo=learner, algo=args.algo, **common)
-        phase = replace(phase, airl=kwargs, reward_out=reward)
+            kwargs |= {"save_reward_path": str(reward)}
+        phase = Phase(
+            args.env,
+            args.steps,
+            trpo=learner,
+            algo=args.algo,
+            airl=kwargs,
+            reward_out=reward,
+            **common,
+        )
         policy = train_phase(root / "irl", phase, seed)
         mean, std = true_return(policy, args.env, args.eval_episodes, seed)
         reward = snapshot_path(reward, args.reopt_round) if args.reopt_round else reward

@@ -79,9 +79,8 @@ BASE: dict[str, Any] = {
 RAW = {"obs_scaling": "none"}
 CHOSEN = RAW | {"disc_grad_penalty": 0.001}  # the setting chosen on these mazes
 CHOSEN_G_BOUNDS = CHOSEN | {"policy_reward": "g", "obs_scaling": "bounds"}  # session 5's defaults
-PACKAGE_DEFAULTS = CHOSEN_G_BOUNDS | {
-    "entropy_weight": 0.1
-}  # session 7's choice, the defaults since
+# Session 7's choice, the package defaults since.
+PACKAGE_DEFAULTS = CHOSEN_G_BOUNDS | {"entropy_weight": 0.1}
 # One hypothesis per row of issue 11; the first stage changes one thing against "raw" (the
 # strongest lead), the second combines what won.
 SETTINGS: dict[str, dict[str, Any]] = {
