@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import torch
 import torch.nn.functional as F
 
+from airl_wrappers.logit_backprop import LogitPass
 from airl_wrappers.reward_net import GAILNet, RewardNet
 
 
@@ -38,9 +39,9 @@ class Batch:
         return (self.obs, self.acts, self.next_obs, self.terminated, self.log_pi, self.absorbing)
 
     @staticmethod
-    def cat(first: Batch, second: Batch) -> Batch:
-        pairs = zip(first._fields(), second._fields(), strict=True)
-        return Batch(*(torch.cat(pair) for pair in pairs))
+    def cat(*batches: Batch) -> Batch:
+        columns = zip(*(b._fields() for b in batches), strict=True)
+        return Batch(*(torch.cat(column) for column in columns))
 
 
 def airl_logits(f: torch.Tensor, log_pi: torch.Tensor) -> torch.Tensor:
@@ -98,6 +99,10 @@ class DiscriminatorTrainer:
     expert and policy rows (a zero-centred gradient penalty, one of the Lipschitz
     regularisers Orsini et al. 2021 found to help): it bounds how steeply g can fall where only
     policy samples go, which weight decay did not.
+
+    A step's gradients are taken in closed form (`logit_backprop`), the same numbers as
+    autograd's double backward at a fraction of the calls; the networks must be the ReLU
+    MLPs that `reward_net.mlp` builds.
     """
 
     def __init__(
@@ -113,28 +118,12 @@ class DiscriminatorTrainer:
         self.grad_penalty = float(grad_penalty)
         self.generator = generator
 
-    def logits_and_gradient_norm2(
-        self, batch: Batch, rows: slice = slice(None)
-    ) -> tuple[torch.Tensor, torch.Tensor]:
-        """The logits of ``batch``, and ‖∇ₓ logit‖² (x = (s, a, s′)) of its ``rows``, with the
-        graph kept for a backward pass. One forward pass serves both: each row's logit
-        depends on its own inputs only, so the gradient of the rows' sum is per row."""
-        obs, acts, next_obs = (
-            t.detach().requires_grad_(True) for t in (batch.obs, batch.acts, batch.next_obs)
-        )
-        logits = self.logits(
-            Batch(obs, acts, next_obs, batch.terminated, batch.log_pi, batch.absorbing)
-        )
-        inputs = [obs, acts, next_obs]
-        grads = torch.autograd.grad(
-            logits[rows].sum(), inputs, create_graph=True, allow_unused=True
-        )
-        zero = logits.new_zeros(len(logits[rows]))
-        return logits, sum((g[rows].pow(2).sum(-1) for g in grads if g is not None), zero)
-
     def input_gradient_norm2(self, batch: Batch) -> torch.Tensor:
-        """‖∇ₓ logit‖² per row, x = (s, a, s′), with the graph kept for a backward pass."""
-        return self.logits_and_gradient_norm2(batch)[1]
+        """‖∇ₓ logit‖² per row, x = (s, a, s′): 0 in absorbing rows, whose logit is a constant."""
+        with torch.no_grad():
+            norms = LogitPass(self.reward_net, batch, len(batch.obs)).norms
+        assert norms is not None
+        return norms
 
     def logits(self, batch: Batch) -> torch.Tensor:
         """log D − log(1 − D) per row: f − log π (AIRL) or d(s, a) (GAIL); in absorbing rows
@@ -147,25 +136,33 @@ class DiscriminatorTrainer:
 
     def step(self, expert: Batch, policy: Batch) -> dict[str, float]:
         """One gradient step; returns the loss and each class's accuracy before the step."""
-        # One forward pass over both classes (and the penalty's interpolated rows): the
-        # networks are small, so calls cost more than rows.
+        # One pass over both classes (and the penalty's interpolated rows): the networks are
+        # small, so calls cost more than rows.
         n = len(expert.obs)
-        batch = Batch.cat(expert, policy)
-        penalty = torch.zeros(())
-        if self.grad_penalty > 0:
-            batch = Batch.cat(batch, interpolate(expert, policy, self.generator))
-            logits, norms = self.logits_and_gradient_norm2(batch, slice(2 * n, None))
-            penalty = norms.mean()
-        else:
-            logits = self.logits(batch)
-        expert_logits, policy_logits = logits[:n], logits[n : 2 * n]
-        loss = discriminator_loss(expert_logits, policy_logits)
-        self.optimizer.zero_grad(set_to_none=True)
-        (loss + self.grad_penalty * penalty).backward()
+        penalty_rows = n if self.grad_penalty > 0 else 0
+        parts = [expert, policy]
+        if penalty_rows:
+            parts.append(interpolate(expert, policy, self.generator))
+        batch = Batch.cat(*parts)
+        with torch.no_grad():
+            forward = LogitPass(self.reward_net, batch, penalty_rows)
+            expert_logits, policy_logits = forward.logits[:n], forward.logits[n : 2 * n]
+            loss = discriminator_loss(expert_logits, policy_logits)
+            # d loss / d logit: −σ(−l)/2n for expert rows, σ(l)/2n for policy rows.
+            grad_logits = torch.zeros_like(forward.logits)
+            grad_logits[:n] = -torch.sigmoid(-expert_logits) / (2 * n)
+            grad_logits[n : 2 * n] = torch.sigmoid(policy_logits) / (2 * n)
+            penalty = torch.zeros(())
+            grad_norms = None
+            if forward.norms is not None:
+                penalty = forward.norms.mean()
+                grad_norms = torch.full_like(forward.norms, self.grad_penalty / n)
+            self.optimizer.zero_grad(set_to_none=True)
+            forward.backward(grad_logits, grad_norms)
         self.optimizer.step()
         return {
-            "disc_loss": float(loss.detach()),
+            "disc_loss": float(loss),
             "expert_acc": float((expert_logits > 0).float().mean()),
             "policy_acc": float((policy_logits < 0).float().mean()),
-            "grad_penalty": float(penalty.detach()),
+            "grad_penalty": float(penalty),
         }

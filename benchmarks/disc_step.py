@@ -3,7 +3,9 @@
     python -m benchmarks.disc_step --obs-dim 3 17 --rows 64 256 1024
 
 What the callback's cost per rollout is made of: ``disc_updates`` such steps (32 of 256 + 256
-rows with the defaults). Random rows and the defaults' 2×32 g and h; one torch thread.
+rows with the defaults). Random rows and the defaults' 2×32 g and h; one torch thread. Each
+cell also times the same step by autograd (the penalty by a double backward), the way the
+package took it before its closed-form gradients, and prints the ratio.
 """
 
 from __future__ import annotations
@@ -13,7 +15,12 @@ import time
 
 import torch
 
-from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
+from airl_wrappers.discriminator import (
+    Batch,
+    DiscriminatorTrainer,
+    discriminator_loss,
+    interpolate,
+)
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
 
 
@@ -24,16 +31,43 @@ def random_batch(rows: int, obs_dim: int, seed: int) -> Batch:
     return Batch(obs, acts, next_obs, torch.zeros(rows), log_pi, torch.zeros(rows))
 
 
-def ms_per_step(obs_dim: int, rows: int, grad_penalty: float, steps: int) -> float:
+def autograd_step(trainer: DiscriminatorTrainer, expert: Batch, policy: Batch) -> None:
+    """`DiscriminatorTrainer.step`'s update by autograd: the reference for its speed."""
+    n = len(expert.obs)
+    logits = trainer.logits(Batch.cat(expert, policy))
+    loss = discriminator_loss(logits[:n], logits[n:])
+    if trainer.grad_penalty > 0:
+        mixed = interpolate(expert, policy, trainer.generator)
+        obs, acts, next_obs = (
+            t.requires_grad_(True) for t in (mixed.obs, mixed.acts, mixed.next_obs)
+        )
+        inputs = [obs, acts, next_obs]
+        out = trainer.logits(
+            Batch(obs, acts, next_obs, mixed.terminated, mixed.log_pi, mixed.absorbing)
+        )
+        grads = torch.autograd.grad(out.sum(), inputs, create_graph=True, allow_unused=True)
+        norms = sum(g.pow(2).sum(-1) for g in grads if g is not None)
+        loss = loss + trainer.grad_penalty * norms.mean()  # type: ignore[union-attr]
+    trainer.optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    trainer.optimizer.step()
+
+
+def ms_per_step(obs_dim: int, rows: int, grad_penalty: float, steps: int) -> tuple[float, float]:
+    """Milliseconds per step: the package's closed form and autograd, interleaved."""
     net = RewardNet(RewardNetConfig(obs_dim, 1, True, 0.99, (32, 32), (32, 32)))
     trainer = DiscriminatorTrainer(net, grad_penalty=grad_penalty)
     expert, policy = random_batch(rows, obs_dim, 1), random_batch(rows, obs_dim, 2)
-    for _ in range(10):  # warm-up
-        trainer.step(expert, policy)
-    start = time.perf_counter()
-    for _ in range(steps):
-        trainer.step(expert, policy)
-    return 1e3 * (time.perf_counter() - start) / steps
+    steppers = (trainer.step, lambda e, p: autograd_step(trainer, e, p))
+    times = [0.0, 0.0]
+    for block in range(11):  # block 0 warms up; then the two alternate in blocks of a tenth
+        for i, step in enumerate(steppers):
+            start = time.perf_counter()
+            for _ in range(max(steps // 10, 1)):
+                step(expert, policy)
+            times[i] += (time.perf_counter() - start) if block else 0.0
+    per = 10 * max(steps // 10, 1)
+    return 1e3 * times[0] / per, 1e3 * times[1] / per
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -48,8 +82,8 @@ def main(argv: list[str] | None = None) -> None:
         for rows in args.rows:
             cells = [ms_per_step(obs_dim, rows, gp, args.steps) for gp in args.penalties]
             text = "   ".join(
-                f"penalty {gp:g}: {ms:6.2f} ms"
-                for gp, ms in zip(args.penalties, cells, strict=True)
+                f"penalty {gp:g}: {ms:5.2f} ms (autograd {ref:5.2f}, ratio {ref / ms:4.2f})"
+                for gp, (ms, ref) in zip(args.penalties, cells, strict=True)
             )
             print(f"obs {obs_dim:3d}, {rows:5d} + {rows:5d} rows   {text}", flush=True)
 

@@ -25,7 +25,8 @@ from pathlib import Path
 # Each module and the fast test files that test it (the bad-input tests are its error paths).
 UNITS: dict[str, tuple[str, ...]] = {
     "reward_net": ("tests/test_reward_net.py",),
-    "discriminator": ("tests/test_discriminator.py",),
+    "discriminator": ("tests/test_discriminator.py", "tests/test_logit_backprop.py"),
+    "logit_backprop": ("tests/test_logit_backprop.py", "tests/test_discriminator.py"),
     "replay": ("tests/test_replay.py",),
     "gae": ("tests/test_gae.py",),
     "recorder": ("tests/test_recorder.py",),

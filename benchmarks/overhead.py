@@ -6,7 +6,10 @@ Each repeat runs both variants with the same seed and budget, alternating which 
 the script prints env-steps/s (median over repeats) and the ratio AIRL / plain, by wall clock
 and by the process's CPU time, and the median of each repeat's own ratio ("paired"). On a
 shared host whose speed drifts between runs (other tenants' load), the paired CPU-time ratio
-is the one least moved by the drift.
+is the one least moved by the drift. It also reports the share of each AIRL run's own wall
+time spent inside the callback's hooks ("in-run"): measured within one run, so immune to
+drift, but blind to what the callback costs SB3's own code indirectly (caches), so it is an
+upper bound on the ratio, printed beside the others, not instead of them.
 Demonstrations come from a random policy: the callback's cost does not depend on how good
 they are.
 
@@ -30,35 +33,73 @@ import gymnasium as gym
 import numpy as np
 import torch
 from sb3_contrib import TRPO
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.env_util import make_vec_env
 
 from airl_wrappers import AIRLCallback, collect_demonstrations
 from airl_wrappers._io import atomic_write_bytes
 
 
+class TimedCallback(CallbackList):
+    """One callback, with the wall time SB3 spends in its hooks added up in ``seconds``."""
+
+    def __init__(self, callback: BaseCallback) -> None:
+        super().__init__([callback])
+        self.seconds = 0.0
+
+    def _timed(self, hook: Any) -> Any:
+        start = time.perf_counter()
+        out = hook()
+        self.seconds += time.perf_counter() - start
+        return out
+
+    def on_step(self) -> bool:
+        return bool(self._timed(super().on_step))
+
+    def on_rollout_start(self) -> None:
+        self._timed(super().on_rollout_start)
+
+    def on_rollout_end(self) -> None:
+        self._timed(super().on_rollout_end)
+
+    def on_training_start(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
+        self._timed(lambda: super(TimedCallback, self).on_training_start(locals_, globals_))
+
+    def update_locals(self, locals_: dict[str, Any]) -> None:
+        self._timed(lambda: super(TimedCallback, self).update_locals(locals_))
+
+
 def run(
     env_id: str, steps: int, seed: int, demos: Any | None, kwargs: dict[str, Any] | None = None
-) -> tuple[float, float]:
+) -> tuple[float, float, float]:
     """Env steps per second of wall clock and of CPU time, of one TRPO run (with AIRL, given
-    ``kwargs``, when ``demos`` is)."""
+    ``kwargs``, when ``demos`` is), and the share of its wall time spent in the callback."""
     env = make_vec_env(env_id, n_envs=1, seed=seed)
     model = TRPO("MlpPolicy", env, seed=seed)  # SB3 defaults: 2048 steps per update
-    callback = AIRLCallback(demos, seed=seed, **(kwargs or {})) if demos is not None else None
+    callback = None
+    if demos is not None:
+        callback = TimedCallback(AIRLCallback(demos, seed=seed, **(kwargs or {})))
     start, cpu = time.perf_counter(), time.process_time()
     model.learn(steps, callback=callback)
-    return steps / (time.perf_counter() - start), steps / (time.process_time() - cpu)
+    wall = time.perf_counter() - start
+    share = callback.seconds / wall if callback is not None else 0.0
+    return steps / wall, steps / (time.process_time() - cpu), share
 
 
-def paired(runs: list[tuple[float, float]], plain: list[tuple[float, float]], clock: int) -> float:
+Run = tuple[float, float, float]  # steps/s by wall clock and CPU time, share in the callback
+
+
+def paired(runs: list[Run], plain: list[Run], clock: int) -> float:
     """The median over repeats of each repeat's own ratio to plain, by wall clock (0) or CPU
     time (1): a drift in machine speed between repeats cancels within one."""
     return float(np.median([r[clock] / p[clock] for r, p in zip(runs, plain, strict=True)]))
 
 
-def summarize(runs: dict[str, list[tuple[float, float]]]) -> dict[str, Any]:
-    """Medians over repeats and ratios to plain, by wall clock and CPU time, per variant."""
-    wall = {name: float(np.median([w for w, _ in rs])) for name, rs in runs.items()}
-    cpu = {name: float(np.median([c for _, c in rs])) for name, rs in runs.items()}
+def summarize(runs: dict[str, list[Run]]) -> dict[str, Any]:
+    """Medians over repeats and ratios to plain, by wall clock and CPU time, per variant; and
+    the median share of each run's wall time outside the callback ("in-run ratio")."""
+    wall = {name: float(np.median([r[0] for r in rs])) for name, rs in runs.items()}
+    cpu = {name: float(np.median([r[1] for r in rs])) for name, rs in runs.items()}
     rows = {
         name: {
             "steps_per_s": wall[name],
@@ -67,8 +108,9 @@ def summarize(runs: dict[str, list[tuple[float, float]]]) -> dict[str, Any]:
             "cpu_ratio": cpu[name] / cpu["plain"],
             "paired_ratio": paired(rs, runs["plain"], 0),
             "paired_cpu_ratio": paired(rs, runs["plain"], 1),
-            "runs": [w for w, _ in rs],
-            "cpu_runs": [c for _, c in rs],
+            "in_run_ratio": float(np.median([1.0 - r[2] for r in rs])),
+            "runs": [r[0] for r in rs],
+            "cpu_runs": [r[1] for r in rs],
         }
         for name, rs in runs.items()
     }
@@ -80,6 +122,7 @@ def summarize(runs: dict[str, list[tuple[float, float]]]) -> dict[str, Any]:
         "cpu_ratio": airl["cpu_ratio"],
         "paired_ratio": airl["paired_ratio"],
         "paired_cpu_ratio": airl["paired_cpu_ratio"],
+        "in_run_ratio": airl["in_run_ratio"],
         "variants": rows,
     }
 
@@ -113,7 +156,7 @@ def main(argv: list[str] | None = None) -> None:
     for env_id in args.env:
         demos = random_demos(env_id, args.seed)
         run(env_id, 2048, args.seed, demos)  # warm-up: imports, allocator, MuJoCo model load
-        runs: dict[str, list[tuple[float, float]]] = {name: [] for name in variants}
+        runs: dict[str, list[Run]] = {name: [] for name in variants}
         for r in range(args.repeats):
             order = list(variants) if r % 2 == 0 else list(reversed(variants))
             for name in order:
@@ -127,6 +170,7 @@ def main(argv: list[str] | None = None) -> None:
             line += f"\n  {name:28s} {wall:7.0f} steps/s (CPU {cpu:7.0f})"
             line += f"   ratio {row['ratio']:.3f} (CPU {row['cpu_ratio']:.3f})"
             line += f"   paired {row['paired_ratio']:.3f} (CPU {row['paired_cpu_ratio']:.3f})"
+            line += f"   in-run {row['in_run_ratio']:.3f}"
         print(line, flush=True)
     meta = {
         "threads": args.threads,

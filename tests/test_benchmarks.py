@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import time
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -555,10 +556,11 @@ def test_pendulum_probe_finds_the_peak_of_a_g_that_is_cos_theta(tmp_path: Path) 
 def test_overhead_ratios_by_hand() -> None:
     from benchmarks.overhead import summarize
 
-    # (wall, CPU) steps/s per repeat; the second repeat ran on a machine twice as fast.
+    # (wall, CPU) steps/s per repeat and the share of the run spent in the callback; the
+    # second repeat ran on a machine twice as fast.
     runs = {
-        "plain": [(100.0, 200.0), (200.0, 400.0)],
-        "airl": [(90.0, 190.0), (160.0, 360.0)],
+        "plain": [(100.0, 200.0, 0.0), (200.0, 400.0, 0.0)],
+        "airl": [(90.0, 190.0, 0.04), (160.0, 360.0, 0.06)],
     }
     out = summarize(runs)
     assert out["ratio"] == pytest.approx(125.0 / 150.0)  # medians 125 / 150
@@ -566,6 +568,23 @@ def test_overhead_ratios_by_hand() -> None:
     assert out["paired_ratio"] == pytest.approx((0.9 + 0.8) / 2)
     assert out["paired_cpu_ratio"] == pytest.approx((0.95 + 0.9) / 2)
     assert out["variants"]["plain"]["paired_ratio"] == 1.0
+    assert out["in_run_ratio"] == pytest.approx(0.95)  # median of 0.96 and 0.94
+
+
+def test_overhead_times_the_callbacks_hooks() -> None:
+    from benchmarks import overhead
+
+    class Slow(overhead.BaseCallback):
+        def _on_step(self) -> bool:
+            time.sleep(0.002)
+            return True
+
+    timed = overhead.TimedCallback(Slow())
+    model = overhead.TRPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=64, seed=0)
+    start = time.perf_counter()
+    model.learn(64, callback=timed)
+    wall = time.perf_counter() - start
+    assert 64 * 0.002 <= timed.seconds < wall
 
 
 def test_disc_step_prints_a_time_per_setting(capsys: pytest.CaptureFixture[str]) -> None:
@@ -575,6 +594,30 @@ def test_disc_step_prints_a_time_per_setting(capsys: pytest.CaptureFixture[str])
     lines = capsys.readouterr().out.strip().splitlines()
     assert len(lines) == 2 and all(line.count(" ms") == 2 for line in lines)
     assert "16 +    16 rows" in lines[1]
+
+
+def test_disc_steps_autograd_reference_is_the_same_update() -> None:
+    from benchmarks import disc_step
+
+    nets = [
+        disc_step.RewardNet(disc_step.RewardNetConfig(3, 1, True, 0.99, (8,), (8,)))
+        for _ in range(2)
+    ]
+    nets[1].load_state_dict(nets[0].state_dict())
+    trainers = [
+        disc_step.DiscriminatorTrainer(
+            net, lr=1e-2, grad_penalty=0.5, generator=torch.Generator().manual_seed(0)
+        )
+        for net in nets
+    ]
+    expert, policy = disc_step.random_batch(16, 3, 1), disc_step.random_batch(16, 3, 2)
+    before = [p.detach().clone() for p in nets[0].parameters()]
+    trainers[0].step(expert, policy)
+    disc_step.autograd_step(trainers[1], expert, policy)
+    pairs = zip(nets[0].parameters(), nets[1].parameters(), before, strict=True)
+    for closed_form, autograd, start in pairs:
+        torch.testing.assert_close(closed_form, autograd, rtol=1e-6, atol=1e-7)
+        assert not torch.equal(closed_form, start)  # Adam's first step moves every weight
 
 
 @pytest.mark.slow

@@ -225,16 +225,15 @@ def test_interpolated_rows_lie_on_the_segments_at_one_point_per_row() -> None:
 
 
 def test_the_penalty_counts_only_the_interpolated_rows() -> None:
-    # f = g(s) with g(s) = ½‖s‖² (h = 0) has ∇f = s, so the penalty is the mean ‖x̂‖² of the
-    # interpolated rows alone; expert and policy rows far out would raise it if counted.
-    class Quadratic(RewardNet):
-        def g(self, obs: torch.Tensor, acts: torch.Tensor | None = None) -> torch.Tensor:
-            return 0.5 * obs.pow(2).sum(-1)
-
-        def h(self, obs: torch.Tensor) -> torch.Tensor:
-            return 0.0 * obs.sum(-1)
-
-    net = Quadratic(RewardNetConfig(2, 1, g_hidden=(2,)))
+    # g(s) = relu(s₀) (h = 0) has ‖∇f‖² = 1 where s₀ > 0 and 0 where s₀ < 0: expert rows
+    # (s₀ = 10) alone would give 1 and policy rows (s₀ = −10) 0, and the interpolated rows give
+    # the share of their points on the expert's side.
+    net = RewardNet(RewardNetConfig(2, 1, g_hidden=(1,), h_hidden=()))
+    with torch.no_grad():
+        for p in net.parameters():
+            p.zero_()
+        net.g_net[0].weight.copy_(torch.tensor([[1.0, 0.0]]))  # type: ignore[operator]
+        net.g_net[2].weight.fill_(1.0)  # type: ignore[operator]
     n, zero = 16, torch.zeros(16)
     expert = Batch(torch.full((n, 2), 10.0), torch.zeros(n, 1), torch.zeros(n, 2), zero, zero, zero)
     policy = Batch(
@@ -242,10 +241,11 @@ def test_the_penalty_counts_only_the_interpolated_rows() -> None:
     )
     trainer = DiscriminatorTrainer(net, lr=0.0, grad_penalty=1.0)
     trainer.generator = torch.Generator().manual_seed(5)
-    expected = interpolate(expert, policy, torch.Generator().manual_seed(5)).obs.pow(2).sum(-1)
+    points = interpolate(expert, policy, torch.Generator().manual_seed(5)).obs[:, 0]
+    share = float((points > 0).float().mean())
+    assert share not in (0.0, 0.5, 1.0)  # each wrong set of rows would give another number
     metrics = trainer.step(expert, policy)
-    assert metrics["grad_penalty"] == pytest.approx(float(expected.mean()), rel=1e-5)
-    assert metrics["grad_penalty"] < 200.0  # every expert or policy row alone has ‖s‖² = 200
+    assert metrics["grad_penalty"] == pytest.approx(share, rel=1e-6)
 
 
 def test_accuracies_by_hand() -> None:
