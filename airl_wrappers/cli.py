@@ -16,15 +16,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from importlib.util import find_spec
 from pathlib import Path
 from typing import Any, cast
 
 import gymnasium as gym
 import torch
-from sb3_contrib import TRPO
-from stable_baselines3 import A2C, PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
@@ -40,24 +38,15 @@ from airl_wrappers import (
     LearnedReward,
     LearnedRewardWrapper,
     RewardFileError,
-    __version__,
+    cli_parser,
     collect_demonstrations,
     epic_distance,
     load_demonstrations,
     load_reward,
     pearson,
 )
+from airl_wrappers.cli_parser import ALGOS
 from airl_wrappers.spaces import check_spaces_match
-
-ALGOS: dict[str, type[BaseAlgorithm]] = {
-    "trpo": TRPO,
-    "ppo": PPO,
-    "sac": SAC,
-    "a2c": A2C,
-    "td3": TD3,
-}
-# AIRLCallback relabels an on-policy rollout buffer; these are the ones the CLI exposes.
-AIRL_ALGOS = ("trpo", "ppo", "a2c")  # the on-policy ones: the callback relabels rollouts
 
 
 class CLIError(Exception):
@@ -262,117 +251,17 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return cli_plot.run(args)
 
 
-# --- the parser ----------------------------------------------------------------------------------
-DEFAULT = " (default: %(default)s)"
-
-
-def positive_int(text: str) -> int:
-    """argparse type: an integer ≥ 1."""
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
-
-
-def _run_options(p: argparse.ArgumentParser, algos: Sequence[str], progress: bool = True) -> None:
-    p.add_argument("--algo", choices=algos, default="trpo", help="SB3 algorithm" + DEFAULT)
-    p.add_argument("--seed", type=int, default=0, help="seeds envs, networks, sampling" + DEFAULT)
-    p.add_argument(
-        "--threads", type=positive_int, help="torch threads (tiny networks: 1 is often fastest)"
-    )
-    if progress:
-        bool_flag = argparse.BooleanOptionalAction
-        p.add_argument("--progress", action=bool_flag, default=True, help="progress bar" + DEFAULT)
-
-
-def _learn_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--steps", type=positive_int, default=200_000, help="environment steps" + DEFAULT
-    )
-    p.add_argument("--n-envs", type=positive_int, default=1, help="parallel envs" + DEFAULT)
-    p.add_argument(
-        "--algo-kwargs",
-        default="{}",
-        metavar="JSON",
-        help="""algorithm hyper-parameters, e.g. '{"n_steps": 512, "gamma": 0.9}'""",
-    )
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    p.add_argument("--tensorboard", type=Path, metavar="DIR", help="also log to TensorBoard")
-
-
 def build_parser() -> argparse.ArgumentParser:
-    """The ``airl-wrappers`` argument parser (one sub-parser per subcommand)."""
-    from airl_wrappers import cli_plot
-
-    parser = argparse.ArgumentParser(
-        prog="airl-wrappers", description="AIRL with Stable-Baselines3, step by step."
-    )
-    parser.add_argument("--version", action="version", version=f"airl-wrappers {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
-    def add(name: str, func: Callable[[argparse.Namespace], int], what: str) -> Any:
-        p = sub.add_parser(name, help=what, description=what)
-        p.set_defaults(func=func)
-        return p
-
-    p = add("collect", cmd_collect, "roll out an SB3 model and save its demonstrations (.npz)")
-    p.add_argument("model", type=Path, help="SB3 model zip")
-    p.add_argument("env", help="Gymnasium env id")
-    _run_options(p, tuple(ALGOS))
-    p.add_argument("--episodes", type=positive_int, default=50, help="episodes to record" + DEFAULT)
-    p.add_argument("--stochastic", action="store_true", help="sample actions, not the mean")
-    p.add_argument("--out", type=Path, default=Path("demos.npz"), help="output file" + DEFAULT)
-
-    p = add("train", cmd_train, "learn an AIRL reward (and a policy) from demonstrations")
-    p.add_argument("env", help="Gymnasium env id")
-    p.add_argument("demos", type=Path, help="demonstrations (.npz, imitation or Minari)")
-    _run_options(p, AIRL_ALGOS)
-    _learn_options(p)
-    group = p.add_mutually_exclusive_group()
-    group.add_argument(
-        "--state-only", dest="state_only", action="store_true", help="g(s) (default)"
-    )
-    group.add_argument("--state-action", dest="state_only", action="store_false", help="g(s, a)")
-    p.set_defaults(state_only=True)  # the disentangled reward, the one that transfers
-    p.add_argument("--entropy-weight", type=float, default=0.1, help="α of f − α·log π" + DEFAULT)
-    p.add_argument(
-        "--policy-reward",
-        choices=("f", "g"),
-        default="f",
-        help="policy reward f − α·log π (Alg. 1) or g − α·log π" + DEFAULT,
-    )
-    p.add_argument(
-        "--airl-kwargs",
-        default="{}",
-        metavar="JSON",
-        help="""more AIRLCallback arguments, e.g. '{"replay_iterations": 20}'""",
-    )
-
-    p = add("transfer", cmd_transfer, "train a new policy on a learned reward, score it truly")
-    p.add_argument("reward", type=Path, help="reward file (reward.airl)")
-    p.add_argument("env", help="Gymnasium env id (may differ from the reward's)")
-    _run_options(p, tuple(ALGOS))
-    _learn_options(p)
-    p.add_argument(
-        "--eval-episodes", type=positive_int, default=20, help="true-return episodes" + DEFAULT
-    )
-
-    p = add("evaluate", cmd_evaluate, "score a policy on an env's true reward")
-    p.add_argument("policy", type=Path, help="SB3 model zip")
-    p.add_argument("env", help="Gymnasium env id")
-    _run_options(p, tuple(ALGOS), progress=False)
-    p.add_argument("--episodes", type=positive_int, default=20, help="episodes" + DEFAULT)
-    p.add_argument("--stochastic", action="store_true", help="sample actions, not the mean")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-
-    cli_plot.add_arguments(add("plot", cmd_plot, cli_plot.SUMMARY))
-
-    p = add("inspect", cmd_inspect, "print a reward file's metadata and check its checksum")
-    p.add_argument("reward", type=Path, help="reward file (reward.airl)")
-    p.add_argument("--json", action="store_true", help="print the metadata as JSON")
-    p.add_argument("--reference", type=Path, help="another reward file to compare with (EPIC)")
-    p.add_argument("--coverage", type=Path, help="demonstrations whose transitions they meet on")
-    return parser
+    """The ``airl-wrappers`` argument parser, each subcommand bound to its ``cmd_*``."""
+    commands = {
+        "collect": cmd_collect,
+        "train": cmd_train,
+        "transfer": cmd_transfer,
+        "evaluate": cmd_evaluate,
+        "plot": cmd_plot,
+        "inspect": cmd_inspect,
+    }
+    return cli_parser.build_parser(commands)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -37,7 +37,7 @@ from tqdm.auto import tqdm
 
 from airl_wrappers import AIRLCallback, LearnedRewardWrapper
 from airl_wrappers._io import atomic_write_bytes
-from airl_wrappers.cli import positive_int
+from airl_wrappers.cli_parser import positive_int
 from airl_wrappers.obs_scaling import OBS_SCALINGS
 from airl_wrappers.replay import REPLAYS
 

@@ -21,6 +21,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from stable_baselines3 import A2C
 
 from airl_wrappers import Demonstrations, cli_plot, load_reward
 from airl_wrappers import cli as cli_module
@@ -124,7 +125,7 @@ def test_train_with_a2c(tmp_path: Path) -> None:
     args = ["train", ENV, str(demos_path(ENV)), "--algo", "a2c", "--steps", "64", "--no-progress"]
     assert main([*args, "--algo-kwargs", '{"n_steps": 16}', "--out", str(tmp_path)]) == 0
     assert load_reward(tmp_path / "reward.airl").metadata["extra"]["rounds"] == 4  # 64 / 16
-    assert isinstance(cli_module.ALGOS["a2c"].load(tmp_path / "policy.zip"), cli_module.A2C)
+    assert isinstance(cli_module.ALGOS["a2c"].load(tmp_path / "policy.zip"), A2C)
 
 
 def test_train_state_action_reward(tmp_path: Path) -> None:
