@@ -51,11 +51,13 @@ class Chain:
 
 def linear_layers(net: nn.Sequential) -> list[nn.Linear]:
     """The ``Linear`` layers of an MLP built by `reward_net.mlp` (ReLU between each pair)."""
-    layers = [m for m in net if isinstance(m, nn.Linear)]
-    others = [m for m in net if not isinstance(m, nn.Linear | nn.ReLU)]
-    if others or len(layers) != (len(net) + 1) // 2:
+    modules = list(net)
+    pattern = [nn.ReLU if i % 2 else nn.Linear for i in range(len(modules))]
+    if len(modules) % 2 == 0 or any(
+        type(m) is not kind for m, kind in zip(modules, pattern, strict=True)
+    ):
         raise TypeError(f"expected Linear layers with ReLU between them, got {net}")
-    return layers
+    return modules[::2]
 
 
 def masked(grad: torch.Tensor, activation: torch.Tensor) -> torch.Tensor:

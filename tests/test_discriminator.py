@@ -284,3 +284,27 @@ def test_an_absorbing_rows_logit_is_r_abs_minus_its_log_pi() -> None:
         gail.absorbing_logit.fill_(0.7)
         logits = DiscriminatorTrainer(gail).logits(batch)
     torch.testing.assert_close(logits[1:], torch.tensor([0.7, 0.7]))
+
+
+def test_the_penalty_draws_its_points_from_the_trainers_generator() -> None:
+    def penalty(seed: int) -> float:
+        torch.manual_seed(0)  # the same network, and the same global random state
+        net = RewardNet(RewardNetConfig(obs_dim=2, act_dim=1, g_hidden=(8,)))
+        generator = torch.Generator().manual_seed(seed)
+        trainer = DiscriminatorTrainer(net, grad_penalty=1.0, generator=generator)
+        n, zero = 32, torch.zeros(32)
+        expert = Batch(
+            torch.randn(n, 2) + 3, torch.zeros(n, 1), torch.randn(n, 2), zero, zero, zero
+        )
+        policy = Batch(
+            torch.randn(n, 2) - 3, torch.zeros(n, 1), torch.randn(n, 2), zero, zero, zero
+        )
+        return trainer.step(expert, policy)["grad_penalty"]
+
+    assert penalty(1) == penalty(1)
+    assert penalty(1) != penalty(2)
+
+
+def test_adam_defaults_to_a_learning_rate_of_3e_4() -> None:
+    net = RewardNet(RewardNetConfig(obs_dim=1, act_dim=1))
+    assert DiscriminatorTrainer(net).optimizer.param_groups[0]["lr"] == 3e-4

@@ -48,12 +48,33 @@ def test_backward_accumulates_into_existing_gradients() -> None:
         torch.testing.assert_close(param.grad, 2 * grad)
 
 
-def test_a_network_that_is_not_a_relu_mlp_is_refused() -> None:
+@pytest.mark.parametrize(
+    "layers",
+    [
+        [torch.nn.Linear(2, 3), torch.nn.Tanh(), torch.nn.Linear(3, 1)],
+        [torch.nn.Linear(2, 3), torch.nn.ReLU()],  # the output would not be the last Linear's
+        [torch.nn.Linear(2, 3), torch.nn.ReLU(), torch.nn.ReLU(), torch.nn.Linear(3, 1)],
+        [],
+    ],
+    ids=["tanh", "trailing-relu", "two-relus", "empty"],
+)
+def test_a_network_that_is_not_a_relu_mlp_is_refused(layers: list[torch.nn.Module]) -> None:
     with pytest.raises(TypeError, match="Linear layers with ReLU"):
-        lb.forward(
-            torch.nn.Sequential(torch.nn.Linear(2, 3), torch.nn.Tanh(), torch.nn.Linear(3, 1)),
-            torch.zeros(1, 2),
-        )
+        lb.forward(torch.nn.Sequential(*layers), torch.zeros(1, 2))
+
+
+def test_the_absorbing_logits_gradient_accumulates_too() -> None:
+    config = RewardNetConfig(3, 2, True, 0.9, (4,), (4,), absorbing=True)
+    net = make_net(config).double()
+    batch = random_batch(8, 0)
+    forward = lb.LogitPass(net, batch)
+    grad = torch.linspace(-1.0, 1.0, 8, dtype=torch.double)
+    forward.backward(grad, None)
+    assert net.absorbing_logit is not None and net.absorbing_logit.grad is not None
+    once = net.absorbing_logit.grad.clone()
+    assert once.item() == pytest.approx(float((grad * batch.absorbing).sum()))
+    forward.backward(grad, None)
+    torch.testing.assert_close(net.absorbing_logit.grad, 2 * once)
 
 
 def reference_gradients(
