@@ -41,7 +41,7 @@ class Trace:
 
 @dataclass
 class Chain:
-    """The input gradient J = ∂out/∂x of some ``rows`` of a `Trace`, with the chain's
+    """The input gradient J = ∂out/∂x of some rows of a `Trace`, with the chain's
     intermediate rows uₗ = vₗ₊₁ ⊙ mₗ (first layer first) and those rows' ReLU outputs."""
 
     activations: list[torch.Tensor]
@@ -57,7 +57,7 @@ def linear_layers(net: nn.Sequential) -> list[nn.Linear]:
         type(m) is not kind for m, kind in zip(modules, pattern, strict=True)
     ):
         raise TypeError(f"expected Linear layers with ReLU between them, got {net}")
-    return modules[::2]
+    return [m for m in modules if isinstance(m, nn.Linear)]
 
 
 def masked(grad: torch.Tensor, activation: torch.Tensor) -> torch.Tensor:
@@ -136,6 +136,7 @@ class LogitPass:
         self.live = 1.0 - batch.absorbing if net.absorbing_logit is not None else None
         self.keep = net.config.gamma * (1.0 - batch.terminated.to(obs.dtype))
         self.chains: list[Chain] = []
+        self.parts: list[torch.Tensor] = []
         if isinstance(net, GAILNet):
             self.traces = [forward(net.d_net, torch.cat([obs, batch.acts], dim=-1))]
             learned = self.traces[0].out
@@ -181,8 +182,10 @@ class LogitPass:
 
     def backward(self, grad_logits: torch.Tensor, grad_norms: torch.Tensor | None) -> None:
         """Accumulate into the networks' ``.grad`` the gradient of Σ grad_logits·logits and,
-        given ``grad_norms``, of Σ grad_norms·norms."""
+        given ``grad_norms`` (only with penalty rows), of Σ grad_norms·norms."""
         net, std = self.net, self.net.obs_std
+        if grad_norms is not None and self.norms is None:
+            raise ValueError("grad_norms needs penalty rows: this pass computed no norms")
         if net.absorbing_logit is not None and self.live is not None:
             grad = (grad_logits * (1.0 - self.live)).sum()
             old = net.absorbing_logit.grad

@@ -148,3 +148,10 @@ def test_a_step_takes_autograds_gradients(config: RewardNetConfig, grad_penalty:
     for (name, param), grad in zip(net.named_parameters(), expected, strict=True):
         assert param.grad is not None, name
         torch.testing.assert_close(param.grad, grad, rtol=1e-10, atol=1e-12, msg=name)
+
+
+def test_a_penalty_gradient_without_penalty_rows_is_refused() -> None:
+    net = make_net(RewardNetConfig(3, 2, True, 0.9, (4,), (4,))).double()
+    forward = lb.LogitPass(net, random_batch(8, 0))
+    with pytest.raises(ValueError, match="grad_norms needs penalty rows"):
+        forward.backward(torch.zeros(8, dtype=torch.double), torch.ones(8, dtype=torch.double))
