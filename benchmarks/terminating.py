@@ -10,7 +10,12 @@ known to solve the task on its true reward. Per seed and method:
   on);
 - ``no_absorbing``: the same with ``absorbing=False``, for contrast;
 
-each trains that learner for ``--steps``, and a fresh one (another seed) is then trained for
+``--cut-expert-falls K`` (an experiment for experts that fail at the end, like Hopper's,
+which falls in every demonstration) drops the last K steps of each demonstration that truly
+terminates and marks it truncated, so no expert data reaches the absorbing state or the fall
+before it; the cut demonstrations are written into the work directory.
+
+Each trains that learner for ``--steps``, and a fresh one (another seed) is then trained for
 ``--steps`` on ``LearnedRewardWrapper(env, reward)``. Both policies are scored by true return
 (deterministic actions), expert-normalised against the manifest's demonstration and random
 returns. Writes ``OUT/terminating_<env>.json``; resumable like the other benchmarks.
@@ -24,6 +29,7 @@ from typing import Any
 
 import torch
 
+from airl_wrappers import Demonstrations, Episode, load_demonstrations
 from airl_wrappers.data import demos_path, manifest
 from benchmarks.common import (
     Phase,
@@ -42,6 +48,22 @@ from benchmarks.train_experts import EXPERTS
 METHODS: dict[str, dict[str, Any]] = {"absorbing": {}, "no_absorbing": {"absorbing": False}}
 
 
+def cut_falls(demos: Demonstrations, steps: int) -> Demonstrations:
+    """Each truly terminated episode without its last ``steps`` steps, marked truncated (an
+    episode no longer than that is dropped); the others as they are."""
+    kept = []
+    for ep in demos.episodes:
+        if not ep.terminated:
+            kept.append(ep)
+        elif len(ep) > steps:
+            t = len(ep) - steps
+            rewards = None if ep.rewards is None else ep.rewards[:t]
+            kept.append(Episode(ep.obs[: t + 1], ep.acts[:t], rewards, False, True))
+    if not kept:
+        raise ValueError(f"every demonstration is {steps} steps or shorter: nothing is left")
+    return Demonstrations(kept, demos.metadata | {"cut_expert_falls": steps})
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.terminating", description=__doc__)
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -50,6 +72,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--first-seed", type=int, default=0, help="seeds FIRST..FIRST+N-1")
     parser.add_argument("--steps", type=positive_int, help="each phase (default: the expert's)")
     parser.add_argument("--methods", nargs="+", choices=sorted(METHODS), default=list(METHODS))
+    parser.add_argument(
+        "--cut-expert-falls",
+        type=positive_int,
+        metavar="K",
+        help="drop the last K steps of each terminated demonstration, and mark it truncated",
+    )
     add_common_flags(parser)
     args = parser.parse_args(argv)
     try:
@@ -64,9 +92,13 @@ def main(argv: list[str] | None = None) -> int:
     settings |= {"learner": expert.algo, "learner_kwargs": repr(expert.hyperparams)}
     settings |= {"overrides": overrides} if overrides else {}
     settings |= {"first_seed": args.first_seed} if args.first_seed else {}
+    settings |= {"cut_expert_falls": args.cut_expert_falls} if args.cut_expert_falls else {}
     settings |= {"package_defaults": package_defaults()}  # a changed default: a new directory
     name = f"terminating_{args.env.replace('/', '__')}"
     grid = Grid(args.workdir, name, settings)
+    if args.cut_expert_falls:
+        cut = cut_falls(load_demonstrations(demos), args.cut_expert_falls)
+        demos = cut.save(grid.workdir / f"demos_cut{args.cut_expert_falls}.npz")
     common: dict[str, Any] = {"n_envs": expert.n_envs, "trpo": expert.hyperparams}
     common |= {"algo": expert.algo, "normalize": expert.normalize}
     common |= {"checkpoints": args.checkpoints, "progress": not args.no_progress}
