@@ -35,7 +35,11 @@ class LearnedRewardVecEnvWrapper(VecEnvWrapper):
 
     def reset(self) -> np.ndarray:
         obs = self.venv.reset()
-        assert isinstance(obs, np.ndarray), "dict observations are not supported"
+        if not isinstance(obs, np.ndarray):
+            raise TypeError(
+                "LearnedRewardVecEnvWrapper got dict observations, which a learned reward does "
+                "not take: flatten them first (gymnasium's FlattenObservation)."
+            )
         self._obs = obs
         return obs
 

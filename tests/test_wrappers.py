@@ -239,3 +239,98 @@ def test_step_rewards_pay_the_tail_on_terminated_rows_only_and_shaping_sees_the_
     shaped = step_rewards(sa, obs, acts, next_obs, ended, shaped=True)
     np.testing.assert_allclose(shaped, expected, rtol=1e-6)
     assert not np.allclose(expected, sa.f(obs, 1 - acts, next_obs, ended))  # the actions matter
+
+
+# --- what the mutation run found untested (docs/mutation.md, session 12) -------------------
+def test_a_loaded_reward_is_used_as_it_is_and_recorded_by_name(pendulum_reward: Path) -> None:
+    reward = load_reward(pendulum_reward)
+    env = LearnedRewardWrapper(gym.make("Pendulum-v1"), reward)
+    assert env.reward is reward
+    assert env._saved_kwargs == {"reward": "<LearnedReward>", "check_spaces": True, "shaped": False}
+    by_path = LearnedRewardWrapper(gym.make("Pendulum-v1"), pendulum_reward, shaped=True)
+    assert by_path._saved_kwargs["reward"] == pendulum_reward and by_path._saved_kwargs["shaped"]
+
+
+def test_reset_hands_seed_and_options_to_the_env(pendulum_reward: Path) -> None:
+    seen: dict[str, object] = {}
+
+    class Recording(gym.Wrapper):  # type: ignore[type-arg]
+        def reset(self, **kwargs):  # type: ignore[no-untyped-def]
+            seen.update(kwargs)
+            return self.env.reset(seed=kwargs.get("seed"))
+
+    env = LearnedRewardWrapper(Recording(gym.make("Pendulum-v1")), pendulum_reward)
+    env.reset(seed=3, options={"x": 1})
+    assert seen == {"seed": 3, "options": {"x": 1}}
+
+
+def test_a_step_before_reset_says_so(pendulum_reward: Path) -> None:
+    env = LearnedRewardWrapper(gym.make("Pendulum-v1"), pendulum_reward)
+    with pytest.raises(gym.error.ResetNeeded) as error:
+        env.step(np.zeros(1, np.float32))
+    assert str(error.value) == "call reset() before step()"
+    venv = LearnedRewardVecEnvWrapper(
+        DummyVecEnv([lambda: gym.make("Pendulum-v1")]), pendulum_reward
+    )
+    venv.venv.reset()  # the env below may step; the wrapper has no state to pay a reward for
+    with pytest.raises(RuntimeError) as vec_error:
+        venv.step(np.zeros((1, 1), np.float32))
+    assert str(vec_error.value) == "call reset() before step()"
+
+
+def test_a_reward_that_does_not_fit_names_the_problem_and_the_fix(pendulum_reward: Path) -> None:
+    with pytest.raises(SpaceMismatchError) as error:
+        LearnedRewardWrapper(gym.make("CartPole-v1"), pendulum_reward)
+    text = str(error.value)
+    assert text.startswith("this reward does not fit the environment")
+    assert text.endswith(
+        "Wrap an environment with the spaces the reward was learned on, or pass "
+        "check_spaces=False if the difference (e.g. action bounds) is intended."
+    )
+
+
+def test_a_non_finite_reward_names_the_observation_and_the_fix() -> None:
+    from airl_wrappers import NonFiniteError
+    from airl_wrappers.wrappers import checked_rewards
+
+    obs = np.array([[0.5, 1.0], [2.0, 3.0], [4.0, 5.0]])
+    with pytest.raises(NonFiniteError) as error:
+        checked_rewards(np.array([1.0, np.inf, np.nan]), obs)
+    assert str(error.value) == (
+        "the learned reward at observation [2.0, 3.0]: 2 of 3 values are NaN or infinite. "
+        "Check the env's observations for NaN or huge values (the reward file itself is "
+        "finite: it was checked when loaded)."
+    )
+
+
+def test_the_vec_wrapper_pays_g_by_default_as_float32(pendulum_reward: Path) -> None:
+    reward = load_reward(pendulum_reward)
+    venv = LearnedRewardVecEnvWrapper(make_vec_env("Pendulum-v1", n_envs=2, seed=0), reward)
+    obs = venv.reset()
+    _, rewards, _, _ = venv.step(np.zeros((2, 1), np.float32))
+    assert rewards.dtype == np.float32
+    np.testing.assert_allclose(rewards, reward.g(obs), rtol=1e-6)  # not f: unshaped by default
+
+
+def test_the_vec_wrapper_refuses_vecnormalize_and_dict_observations_by_name(
+    pendulum_reward: Path,
+) -> None:
+    with pytest.raises(ValueError) as error:
+        LearnedRewardVecEnvWrapper(VecNormalize(make_vec_env("Pendulum-v1")), pendulum_reward)
+    assert str(error.value) == (
+        "LearnedRewardVecEnvWrapper got a VecNormalize: the reward needs original "
+        "observations. Wrap the raw VecEnv first, then apply VecNormalize on top."
+    )
+
+    class DictObs(gym.ObservationWrapper):  # type: ignore[type-arg]
+        def __init__(self, env: gym.Env) -> None:  # type: ignore[type-arg]
+            super().__init__(env)
+            self.observation_space = gym.spaces.Dict({"x": env.observation_space})
+
+        def observation(self, obs):  # type: ignore[no-untyped-def]
+            return {"x": obs}
+
+    venv = DummyVecEnv([lambda: DictObs(gym.make("Pendulum-v1"))])
+    wrapped = LearnedRewardVecEnvWrapper(venv, pendulum_reward, check_spaces=False)
+    with pytest.raises(TypeError, match=r"dict observations.*FlattenObservation"):
+        wrapped.reset()
