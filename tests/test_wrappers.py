@@ -332,5 +332,27 @@ def test_the_vec_wrapper_refuses_vecnormalize_and_dict_observations_by_name(
 
     venv = DummyVecEnv([lambda: DictObs(gym.make("Pendulum-v1"))])
     wrapped = LearnedRewardVecEnvWrapper(venv, pendulum_reward, check_spaces=False)
-    with pytest.raises(TypeError, match=r"dict observations.*FlattenObservation"):
+    with pytest.raises(TypeError) as dict_error:
         wrapped.reset()
+    assert str(dict_error.value) == (
+        "LearnedRewardVecEnvWrapper got dict observations, which a learned reward does "
+        "not take: flatten them first (gymnasium's FlattenObservation)."
+    )
+
+
+def test_without_a_terminal_observation_the_shaped_vec_reward_uses_the_returned_one(
+    pendulum_reward: Path,
+) -> None:
+    # A VecEnv that is not SB3's may end an episode without info["terminal_observation"]:
+    # s' is then the observation it returned, not a crash.
+    class Ends(DummyVecEnv):
+        def step_wait(self):  # type: ignore[no-untyped-def]
+            obs, rewards, dones, infos = super().step_wait()
+            return obs, rewards, np.ones_like(dones), [{} for _ in infos]
+
+    reward = load_reward(pendulum_reward)
+    venv = LearnedRewardVecEnvWrapper(Ends([lambda: gym.make("Pendulum-v1")]), reward, shaped=True)
+    obs = venv.reset()
+    next_obs, rewards, _, _ = venv.step(np.zeros((1, 1), np.float32))
+    expected = reward.f(obs, None, next_obs, np.ones(1, bool)) + reward.absorbing_value
+    np.testing.assert_allclose(rewards, expected, rtol=1e-6)
