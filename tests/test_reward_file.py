@@ -105,8 +105,14 @@ def test_other_format_version_names_both_versions(
     monkeypatch.setattr(rf, "FORMAT_VERSION", 7)
     path = rf.save_reward_file(tmp_path / "v7.airl", make_net(), OBS, ACT)
     monkeypatch.setattr(rf, "FORMAT_VERSION", 1)
-    with pytest.raises(RewardFileError, match="format version 7.*reads format version 1"):
+    with pytest.raises(RewardFileError) as error:
         load_reward(path)
+    version = rf._package_version()
+    assert str(error.value) == (
+        f"reward file {path}: format version 7, written by airl-wrappers {version}; this "
+        f"airl-wrappers ({version}) reads format version 1. Install the airl-wrappers version "
+        "that wrote it."
+    )
 
 
 def test_no_temporary_files_left_behind(tmp_path: Path) -> None:
@@ -148,6 +154,8 @@ def test_each_bad_file_gets_its_whole_message(saved: tuple[Path, RewardNet]) -> 
     cases = {
         b"": "only 0 bytes, the file is truncated. " + resave,
         blob[:7]: "only 7 bytes, the file is truncated. " + resave,
+        # 8 bytes: a whole length field and nothing after it, so no JSON header.
+        blob[:8]: "not an airl-wrappers reward file (no safetensors header). " + other,
         b"PK\x03\x04" + bytes(20): "not an airl-wrappers reward file (no safetensors header). "
         + other,
         blob[: 8 + header_len]: "checksum mismatch: the file was truncated, corrupted or "
@@ -162,6 +170,12 @@ def test_each_bad_file_gets_its_whole_message(saved: tuple[Path, RewardNet]) -> 
         with pytest.raises(RewardFileError) as error:
             rf.read_reward_file(path)
         assert str(error.value) == f"reward file {path}: {message}"
+    path.write_bytes((5).to_bytes(8, "little") + b"{abcd")  # a header that is not JSON
+    with pytest.raises(RewardFileError) as error:
+        rf.read_reward_file(path)
+    text = str(error.value)
+    assert text.startswith(f"reward file {path}: not an airl-wrappers reward file (unreadable ")
+    assert text.endswith(f"). {other}")
     path.unlink()
     with pytest.raises(RewardFileError) as error:
         rf.read_reward_file(path)

@@ -525,8 +525,13 @@ def nan_reward_net() -> RewardNet:
 
 def test_save_reward_refuses_non_finite_weights(tmp_path: Path) -> None:
     obs, act = spaces_of("Pendulum-v1")
-    with pytest.raises(NonFiniteError, match=r"not writing .*g_net.*earlier snapshot"):
+    with pytest.raises(NonFiniteError) as error:
         save_reward_file(tmp_path / "nan.airl", nan_reward_net(), obs, act)
+    assert str(error.value) == (
+        f"not writing {tmp_path / 'nan.airl'}: the reward model's g_net.0.bias: 1 of 1 values "
+        "are NaN or infinite. A diverged discriminator writes such a file; save an earlier "
+        "snapshot instead."
+    )
     assert not list(tmp_path.iterdir())  # nothing written, not even a temporary file
 
 
@@ -540,8 +545,13 @@ def test_load_reward_refuses_non_finite_weights_even_with_a_valid_checksum(
     monkeypatch.setattr(reward_file, "require_finite", lambda *args: None)
     path = save_reward_file(tmp_path / "nan.airl", nan_reward_net(), obs, act)
     monkeypatch.undo()
-    with pytest.raises(RewardFileError, match="NaN or infinity.*g_net"):
+    with pytest.raises(RewardFileError) as error:
         load_reward(path)
+    assert str(error.value) == (
+        f"reward file {path}: its weights hold NaN or infinity (g_net.0.bias): the "
+        "discriminator that wrote it had diverged. Use an earlier snapshot, or retrain with a "
+        "lower disc_lr."
+    )
 
 
 def test_the_wrappers_raise_when_a_reward_comes_out_non_finite(tmp_path: Path) -> None:
