@@ -32,7 +32,11 @@ UNITS: dict[str, tuple[str, ...]] = {
     "recorder": ("tests/test_recorder.py",),
     "wrappers": ("tests/test_wrappers.py", "tests/test_robustness.py"),
     "vec_wrapper": ("tests/test_wrappers.py", "tests/test_robustness.py"),
-    "reward_file": ("tests/test_reward_file.py", "tests/test_robustness.py"),
+    "reward_file": (
+        "tests/test_reward_file.py",
+        "tests/test_robustness.py",
+        "tests/test_wrappers.py",  # LearnedReward.f and .h are the shaped wrappers'
+    ),
 }
 
 

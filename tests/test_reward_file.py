@@ -202,3 +202,16 @@ def test_headers_that_are_not_ours_get_their_whole_message(tmp_path: Path) -> No
     assert message({"format": rf.FORMAT}) == f"its checksum is missing. {resave}"
     wrong = "checksum mismatch: the file was truncated, corrupted or edited after it was written"
     assert message({"format": rf.FORMAT, "sha256": "ab" * 32}) == f"{wrong}. {resave}"
+
+
+def test_f_of_one_observation_is_one_number_and_the_weights_are_frozen(
+    saved: tuple[Path, RewardNet],
+) -> None:
+    reward = load_reward(saved[0])
+    obs, next_obs = np.full((2, 3), 0.3, np.float32), np.full((2, 3), -0.2, np.float32)
+    acts = np.zeros((2, 1), np.float32)
+    batch = reward.f(obs, acts, next_obs, np.array([False, True]))
+    one = reward.f(obs[1], acts[1], next_obs[1], np.array([True]))
+    assert np.ndim(one) == 0 and float(one) == pytest.approx(float(batch[1]))
+    assert batch[0] != pytest.approx(batch[1])  # the termination zeroes h(s′) in row 1 only
+    assert not any(p.requires_grad for p in reward.net.parameters())
