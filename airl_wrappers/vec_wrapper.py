@@ -44,13 +44,14 @@ class LearnedRewardVecEnvWrapper(VecEnvWrapper):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
+        if self._obs is None:  # before the envs step: no state to pay a reward for
+            raise RuntimeError("call reset() before step()")
         self._actions = actions
         self.venv.step_async(actions)
 
     def step_wait(self) -> VecEnvStepReturn:
         obs, env_rewards, dones, infos = self.venv.step_wait()
-        if self._obs is None:
-            raise RuntimeError("call reset() before step()")
+        assert self._obs is not None  # step_async checked it
         acts = None if self.reward.state_only else self._actions
         truncated = [info.get("TimeLimit.truncated") for info in infos]
         terminated = np.asarray(dones, dtype=bool) & ~np.asarray(truncated, dtype=bool)

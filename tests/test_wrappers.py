@@ -272,10 +272,13 @@ def test_a_step_before_reset_says_so(pendulum_reward: Path) -> None:
     venv = LearnedRewardVecEnvWrapper(
         DummyVecEnv([lambda: gym.make("Pendulum-v1")]), pendulum_reward
     )
-    venv.venv.reset()  # the env below may step; the wrapper has no state to pay a reward for
+    venv.venv.reset()
+    before = venv.venv.envs[0].unwrapped.state.copy()  # type: ignore[attr-defined]
     with pytest.raises(RuntimeError) as vec_error:
         venv.step(np.zeros((1, 1), np.float32))
     assert str(vec_error.value) == "call reset() before step()"
+    # refused before the envs below stepped, not after
+    np.testing.assert_array_equal(venv.venv.envs[0].unwrapped.state, before)  # type: ignore[attr-defined]
 
 
 def test_a_reward_that_does_not_fit_names_the_problem_and_the_fix(pendulum_reward: Path) -> None:
