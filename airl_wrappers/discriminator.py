@@ -120,6 +120,8 @@ class DiscriminatorTrainer:
 
     def input_gradient_norm2(self, batch: Batch) -> torch.Tensor:
         """‖∇ₓ logit‖² per row, x = (s, a, s′): 0 in absorbing rows, whose logit is a constant."""
+        if len(batch.obs) == 0:
+            return batch.obs.new_zeros(0)
         with torch.no_grad():
             norms = LogitPass(self.reward_net, batch, len(batch.obs)).norms
         assert norms is not None
@@ -139,6 +141,11 @@ class DiscriminatorTrainer:
         # One pass over both classes (and the penalty's interpolated rows): the networks are
         # small, so calls cost more than rows.
         n = len(expert.obs)
+        if len(policy.obs) != n:
+            raise ValueError(
+                f"a discriminator step takes as many policy rows as expert rows "
+                f"({len(policy.obs)} against {n}): each class's mean is taken over n rows"
+            )
         penalty_rows = n if self.grad_penalty > 0 else 0
         parts = [expert, policy]
         if penalty_rows:

@@ -50,10 +50,16 @@ METHODS: dict[str, dict[str, Any]] = {"absorbing": {}, "no_absorbing": {"absorbi
 
 def cut_falls(demos: Demonstrations, steps: int) -> Demonstrations:
     """Each truly terminated episode without its last ``steps`` steps, marked truncated (an
-    episode no longer than that is dropped); the others as they are."""
-    kept = []
-    for ep in demos.episodes:
-        if not ep.terminated:
+    episode no longer than that is dropped); the others as they are. An end whose kind the
+    source could not tell (``unsure_ends``, imitation's files) is left alone: it may have been
+    a time limit, not a fall."""
+    unsure = set(demos.metadata.get("unsure_ends", []))
+    kept: list[Episode] = []
+    still_unsure: list[int] = []
+    for i, ep in enumerate(demos.episodes):
+        if not ep.terminated or i in unsure:
+            if i in unsure:
+                still_unsure.append(len(kept))
             kept.append(ep)
         elif len(ep) > steps:
             t = len(ep) - steps
@@ -61,7 +67,10 @@ def cut_falls(demos: Demonstrations, steps: int) -> Demonstrations:
             kept.append(Episode(ep.obs[: t + 1], ep.acts[:t], rewards, False, True))
     if not kept:
         raise ValueError(f"every demonstration is {steps} steps or shorter: nothing is left")
-    return Demonstrations(kept, demos.metadata | {"cut_expert_falls": steps})
+    meta = demos.metadata | {"cut_expert_falls": steps}
+    if unsure:
+        meta["unsure_ends"] = still_unsure  # indices into the episodes that are left
+    return Demonstrations(kept, meta)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -661,3 +661,7 @@ def test_cut_falls_drops_the_last_steps_of_terminated_episodes_only() -> None:
     assert cut.episodes[1] is demos.episodes[1] and cut.metadata["cut_expert_falls"] == 4
     with pytest.raises(ValueError, match="nothing is left"):
         cut_falls(Demonstrations([episode(3, True)]), 4)
+    # An end the source could not tell apart stays whole, and its index follows it.
+    unsure = Demonstrations([episode(3, True), episode(10, True)], {"unsure_ends": [1]})
+    cut = cut_falls(unsure, 4)
+    assert [len(ep) for ep in cut.episodes] == [10] and cut.metadata["unsure_ends"] == [0]

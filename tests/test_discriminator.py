@@ -308,3 +308,15 @@ def test_the_penalty_draws_its_points_from_the_trainers_generator() -> None:
 def test_adam_defaults_to_a_learning_rate_of_3e_4() -> None:
     net = RewardNet(RewardNetConfig(obs_dim=1, act_dim=1))
     assert DiscriminatorTrainer(net).optimizer.param_groups[0]["lr"] == 3e-4
+
+
+def test_a_step_refuses_classes_of_different_sizes() -> None:
+    net = RewardNet(RewardNetConfig(obs_dim=1, act_dim=1))
+    zero = torch.zeros(4)
+
+    def batch(n: int) -> Batch:
+        obs = torch.zeros(n, 1)
+        return Batch(obs, torch.zeros(n, 1), obs, zero[:n], zero[:n], zero[:n])
+
+    with pytest.raises(ValueError, match=r"as many policy rows as expert rows \(3 against 4\)"):
+        DiscriminatorTrainer(net).step(batch(4), batch(3))
