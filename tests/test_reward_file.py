@@ -215,3 +215,20 @@ def test_f_of_one_observation_is_one_number_and_the_weights_are_frozen(
     assert np.ndim(one) == 0 and float(one) == pytest.approx(float(batch[1]))
     assert batch[0] != pytest.approx(batch[1])  # the termination zeroes h(s′) in row 1 only
     assert not any(p.requires_grad for p in reward.net.parameters())
+
+
+def test_weights_that_do_not_match_the_config_name_the_problem_and_the_fix(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # A valid checksum over a config that promises an absorbing state the weights lack: only
+    # a strict load notices the missing tensor.
+    real = RewardNetConfig.to_dict
+    monkeypatch.setattr(RewardNetConfig, "to_dict", lambda self: real(self) | {"absorbing": True})
+    path = rf.save_reward_file(tmp_path / "odd.airl", make_net(), OBS, ACT)
+    monkeypatch.undo()
+    with pytest.raises(RewardFileError) as error:
+        load_reward(path)
+    text = str(error.value)
+    assert text.startswith(f"reward file {path}: its contents do not form a reward model (")
+    assert "absorbing_logit" in text
+    assert text.endswith("). Re-save it with AIRLCallback.save_reward().")
