@@ -232,3 +232,30 @@ def test_weights_that_do_not_match_the_config_name_the_problem_and_the_fix(
     assert text.startswith(f"reward file {path}: its contents do not form a reward model (")
     assert "absorbing_logit" in text
     assert text.endswith("). Re-save it with AIRLCallback.save_reward().")
+
+
+def test_h_is_the_networks_potential_for_a_batch_and_for_one_observation(
+    saved: tuple[Path, RewardNet],
+) -> None:
+    path, net = saved
+    reward = load_reward(path)
+    obs = np.array([[0.3, -1.0, 2.0], [1.5, 0.0, -0.5]], np.float32)
+    with torch.no_grad():
+        expected = net.h(torch.as_tensor(obs)).numpy()
+    np.testing.assert_allclose(reward.h(obs), expected, rtol=1e-6)
+    assert np.ndim(reward.h(obs[1])) == 0
+    assert float(reward.h(obs[1])) == pytest.approx(float(expected[1]), rel=1e-6)
+
+
+def test_every_non_finite_weight_is_named(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    net = make_net()
+    with torch.no_grad():
+        net.g_net[0].bias.fill_(float("nan"))  # type: ignore[operator]
+        net.h_net[0].bias.fill_(float("inf"))  # type: ignore[operator]
+    monkeypatch.setattr(rf, "require_finite", lambda *args: None)  # as an unchecked writer would
+    path = rf.save_reward_file(tmp_path / "bad.airl", net, OBS, ACT)
+    monkeypatch.undo()
+    with pytest.raises(
+        RewardFileError, match=r"NaN or infinity \(g_net\.0\.bias, h_net\.0\.bias\)"
+    ):
+        load_reward(path)
