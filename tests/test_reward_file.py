@@ -259,3 +259,13 @@ def test_every_non_finite_weight_is_named(tmp_path: Path, monkeypatch: pytest.Mo
         RewardFileError, match=r"NaN or infinity \(g_net\.0\.bias, h_net\.0\.bias\)"
     ):
         load_reward(path)
+
+
+def test_observations_of_another_shape_are_refused_by_name(saved: tuple[Path, RewardNet]) -> None:
+    reward = load_reward(saved[0])
+    with pytest.raises(ValueError) as error:
+        reward.g(np.zeros((2, 5), np.float32), np.zeros((2, 1), np.float32))
+    assert str(error.value) == (
+        f"observations of shape (2, 5) do not fit the reward's observation space {OBS} "
+        "(one or a batch)"
+    )
