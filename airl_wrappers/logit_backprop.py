@@ -32,9 +32,11 @@ Rows = slice | torch.Tensor  # a slice where the rows are contiguous: a view, no
 
 @dataclass
 class Trace:
-    """One forward pass of an MLP over N rows: each layer's input aₗ₋₁ (a₀ = x; for l > 1
-    also the ReLU output that gives mask mₗ₋₁) and the output, kept for `backward`."""
+    """One forward pass of an MLP over N rows: its checked ``Linear`` layers, each layer's
+    input aₗ₋₁ (a₀ = x; for l > 1 also the ReLU output that gives mask mₗ₋₁) and the output,
+    kept for `input_gradient` and `backward`."""
 
+    layers: list[nn.Linear]
     inputs: list[torch.Tensor]
     out: torch.Tensor
 
@@ -74,12 +76,12 @@ def forward(net: nn.Sequential, x: torch.Tensor) -> Trace:
         inputs.append(torch.relu(torch.addmm(layer.bias, inputs[-1], layer.weight.t())))
     last = layers[-1]
     out = torch.addmm(last.bias, inputs[-1], last.weight.t()).squeeze(-1)
-    return Trace(inputs, out)
+    return Trace(layers, inputs, out)
 
 
-def input_gradient(net: nn.Sequential, trace: Trace, rows: Rows) -> Chain:
+def input_gradient(trace: Trace, rows: Rows) -> Chain:
     """∂out/∂x for the ``rows`` of ``trace``: v_L = W_L, vₗ = (vₗ₊₁ ⊙ mₗ) Wₗ, J = v₁."""
-    layers = linear_layers(net)
+    layers = trace.layers
     activations = [a[rows] for a in trace.inputs[1:]]
     v = layers[-1].weight.expand(len(trace.out[rows]), -1)
     us: list[torch.Tensor] = []
@@ -90,7 +92,6 @@ def input_gradient(net: nn.Sequential, trace: Trace, rows: Rows) -> Chain:
 
 
 def backward(
-    net: nn.Sequential,
     trace: Trace,
     grad_out: torch.Tensor,
     chain: Chain | None = None,
@@ -98,7 +99,7 @@ def backward(
 ) -> None:
     """Accumulate into each parameter's ``.grad`` the gradient of Σ grad_out·out and, given
     a ``chain`` from `input_gradient`, of Σ grad_jac·J over its rows."""
-    layers = linear_layers(net)
+    layers = trace.layers
     weights: list[torch.Tensor] = []
     biases: list[torch.Tensor] = []
     dz = grad_out.unsqueeze(-1)
@@ -160,15 +161,15 @@ class LogitPass:
         """∂logit/∂s, ∂logit/∂a (empty for a state-only g) and ∂logit/∂s′ of the penalty rows."""
         net, rows, d, std = self.net, self.rows, self.net.config.obs_dim, self.net.obs_std
         if isinstance(net, GAILNet):
-            self.chains = [input_gradient(net.d_net, self.traces[0], rows)]
+            self.chains = [input_gradient(self.traces[0], rows)]
             jac = self.chains[0].jac
             self.parts = [jac[:, :d] / std, jac[:, d:]]
         else:
             n, r = len(self.logits), rows.stop - rows.start
             h_rows = torch.cat([torch.arange(rows.start, n), torch.arange(n + rows.start, 2 * n)])
             self.chains = [
-                input_gradient(net.g_net, self.traces[0], rows),
-                input_gradient(net.h_net, self.traces[1], h_rows.to(self.logits.device)),
+                input_gradient(self.traces[0], rows),
+                input_gradient(self.traces[1], h_rows.to(self.logits.device)),
             ]
             jac_g, jac_h = self.chains[0].jac, self.chains[1].jac
             self.parts = [
@@ -195,16 +196,16 @@ class LogitPass:
         grads = [] if grad_norms is None else [2 * p * grad_norms.unsqueeze(-1) for p in self.parts]
         if isinstance(net, GAILNet):
             grad_jac = torch.cat([grads[0] / std, grads[1]], dim=-1) if grads else None
-            backward(net.d_net, self.traces[0], grad_logits, self._chain(0), grad_jac)
+            backward(self.traces[0], grad_logits, self._chain(0), grad_jac)
             return
         grad_g = grad_h = None
         if grads:
             grad_g = torch.cat([grads[0] / std, grads[1]], dim=-1)
             keep = self.keep[self.rows].unsqueeze(-1)
             grad_h = torch.cat([-grads[0] / std, keep * grads[2] / std])
-        backward(net.g_net, self.traces[0], grad_logits, self._chain(0), grad_g)
+        backward(self.traces[0], grad_logits, self._chain(0), grad_g)
         grad_h_out = torch.cat([-grad_logits, self.keep * grad_logits])
-        backward(net.h_net, self.traces[1], grad_h_out, self._chain(1), grad_h)
+        backward(self.traces[1], grad_h_out, self._chain(1), grad_h)
 
     def _chain(self, i: int) -> Chain | None:
         return self.chains[i] if self.chains else None

@@ -35,7 +35,7 @@ UNITS: dict[str, tuple[str, ...]] = {
     "reward_file": (
         "tests/test_reward_file.py",
         "tests/test_robustness.py",
-        "tests/test_wrappers.py",  # LearnedReward.f and .h are the shaped wrappers'
+        "tests/test_wrappers.py",  # LearnedReward.f is tested through the shaped wrappers
     ),
 }
 

@@ -29,10 +29,10 @@ def test_mlp_output_input_gradient_and_weight_gradients_match_autograd(
     )
 
     trace = lb.forward(net, x.detach())
-    chain = lb.input_gradient(net, trace, rows)
+    chain = lb.input_gradient(trace, rows)
     torch.testing.assert_close(trace.out, out.detach(), rtol=1e-12, atol=1e-12)
     torch.testing.assert_close(chain.jac, jac[rows].detach(), rtol=1e-12, atol=1e-12)
-    lb.backward(net, trace, grad_out, chain, grad_jac)
+    lb.backward(trace, grad_out, chain, grad_jac)
     for param, grad in zip(net.parameters(), expected, strict=True):
         torch.testing.assert_close(param.grad, grad, rtol=1e-12, atol=1e-12)
 
@@ -41,9 +41,9 @@ def test_backward_accumulates_into_existing_gradients() -> None:
     net = mlp(2, (3,)).double()
     x = torch.randn(4, 2, dtype=torch.double)
     trace = lb.forward(net, x)
-    lb.backward(net, trace, torch.ones(4, dtype=torch.double))
+    lb.backward(trace, torch.ones(4, dtype=torch.double))
     once = [p.grad.clone() for p in net.parameters()]  # type: ignore[union-attr]
-    lb.backward(net, trace, torch.ones(4, dtype=torch.double))
+    lb.backward(trace, torch.ones(4, dtype=torch.double))
     for param, grad in zip(net.parameters(), once, strict=True):
         torch.testing.assert_close(param.grad, 2 * grad)
 
