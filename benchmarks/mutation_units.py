@@ -22,6 +22,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+CALLBACK_TESTS = (
+    "tests/test_callback.py",
+    "tests/test_callback_options.py",
+    "tests/test_robustness.py",
+)
+
 # Each module and the fast test files that test it (the bad-input tests are its error paths).
 UNITS: dict[str, tuple[str, ...]] = {
     "reward_net": ("tests/test_reward_net.py",),
@@ -37,6 +43,11 @@ UNITS: dict[str, tuple[str, ...]] = {
         "tests/test_robustness.py",
         "tests/test_wrappers.py",  # LearnedReward.f is tested through the shaped wrappers
     ),
+    # The callback's tests train for a few rounds on toy envs; test_learning.py (about 27 s a
+    # mutant) and test_resume.py (10 s set-ups) are left out, so these scores are lower bounds.
+    "callback": CALLBACK_TESTS,
+    "callback_rounds": CALLBACK_TESTS,
+    "callback_setup": CALLBACK_TESTS,
 }
 
 

@@ -21,7 +21,9 @@ from airl_wrappers import (
     load_reward,
     snapshot_path,
 )
+from airl_wrappers.callback import DIVERGED
 from airl_wrappers.discriminator import Batch
+from airl_wrappers.errors import HORIZON_MESSAGE, NonFiniteError, VariableHorizonWarning
 from airl_wrappers.metrics import pearson
 from airl_wrappers.policy_density import clipped_gaussian_log_prob
 from airl_wrappers.reward_net import RewardNet
@@ -350,3 +352,35 @@ def test_horizon_weights_give_each_absorbing_row_the_steps_its_episode_missed() 
     np.testing.assert_array_equal(rows["weight"][rows["absorbing"] == 1.0], expected)
     with pytest.raises(ValueError, match="absorbing_weight"):
         AIRLCallback(demos, absorbing_weight="steps")  # type: ignore[arg-type]
+
+
+def test_a_non_finite_relabelled_reward_stops_training_by_name(
+    pendulum_demos: Demonstrations, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    model = pendulum_trpo()
+    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16)
+    airl.init_callback(model)
+    assert airl.reward_net is not None
+    # g alone turns infinite: the discriminator's own pass (and so its metrics) stays finite.
+    monkeypatch.setattr(
+        airl.reward_net, "g", lambda obs, acts: torch.full((len(obs),), float("inf"))
+    )
+    with pytest.raises(NonFiniteError) as caught:
+        learn(model, airl)
+    assert str(caught.value) == (
+        "round 1: the relabelled reward: 64 of 64 values are NaN or infinite. " + DIVERGED
+    )
+
+
+def test_the_variable_horizon_warning_is_its_own_category_and_comes_once(
+    cartpole_demos: Demonstrations,
+) -> None:
+    airl = AIRLCallback(cartpole_demos, seed=0, absorbing=False)
+    model = PPO("MlpPolicy", make_vec_env("CartPole-v1", n_envs=1, seed=0), n_steps=64, seed=0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        airl.init_callback(model)
+        airl._warn_horizon()
+        airl._warn_horizon()
+    horizon = [w for w in caught if issubclass(w.category, VariableHorizonWarning)]
+    assert len(horizon) == 1 and str(horizon[0].message) == HORIZON_MESSAGE
