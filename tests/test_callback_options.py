@@ -384,3 +384,14 @@ def test_the_variable_horizon_warning_is_its_own_category_and_comes_once(
         airl._warn_horizon()
     horizon = [w for w in caught if issubclass(w.category, VariableHorizonWarning)]
     assert len(horizon) == 1 and str(horizon[0].message) == HORIZON_MESSAGE
+
+
+def test_a_rollout_the_recorder_did_not_see_whole_is_refused_by_name(
+    pendulum_demos: Demonstrations,
+) -> None:
+    airl = AIRLCallback(pendulum_demos, seed=0)
+    airl.init_callback(pendulum_trpo(n_steps=64))
+    airl.recorder.t = 3
+    with pytest.raises(RuntimeError) as caught:
+        airl._on_rollout_end()
+    assert str(caught.value) == "AIRLCallback recorded 3 steps of a 64-step rollout"

@@ -90,3 +90,89 @@ def test_the_probe_reports_gs_range_and_its_correlation_where_both_vary(
     same = np.repeat(obs[:1], 64, axis=0)
     flat = probe_of(trained, same, g)
     assert set(flat) == {"g_range"} and flat["g_range"] == 0.0
+
+
+class StepSpy:
+    """Stands in for `DiscriminatorTrainer.step`: keeps each step's batches and returns
+    metrics that count the calls, so the round's means can be checked by hand."""
+
+    def __init__(self) -> None:
+        self.batches: list[tuple[Any, Any]] = []
+
+    def __call__(self, expert: Any, policy: Any) -> dict[str, float]:
+        self.batches.append((expert, policy))
+        i = float(len(self.batches))
+        return {"disc_loss": i, "expert_acc": 10.0 * i}
+
+
+def spied(demos: Demonstrations, **options: Any) -> tuple[AIRLCallback, StepSpy]:
+    airl = AIRLCallback(demos, seed=0, **options)
+    airl.init_callback(pendulum_trpo())
+    assert airl.trainer is not None
+    spy = StepSpy()
+    airl.trainer.step = spy  # type: ignore[method-assign]
+    return airl, spy
+
+
+def test_a_rounds_metrics_are_the_means_over_its_steps(pendulum_demos: Demonstrations) -> None:
+    airl, spy = spied(pendulum_demos, disc_updates=4, disc_batch_size=8)
+    logged = learn(airl.model, airl).snapshots[0]["logged"]
+    assert len(spy.batches) == 4
+    assert logged["airl/disc_loss"] == pytest.approx(2.5)  # (1 + 2 + 3 + 4) / 4
+    assert logged["airl/expert_acc"] == pytest.approx(25.0)
+    assert logged["airl/replay_size"] == len(airl.replay) == 64  # rows, one rollout of 64
+
+
+def test_the_newest_rollout_share_reaches_the_policy_batches(
+    pendulum_demos: Demonstrations,
+) -> None:
+    airl, spy = spied(pendulum_demos, disc_updates=2, disc_batch_size=32, replay_current_share=1.0)
+    learn(airl.model, airl, rollouts=3)
+    newest = torch.as_tensor(airl.replay.rollouts[-1]["obs"])
+    for _, policy in spy.batches[-2:]:  # the last round: every row from its own rollout
+        assert (policy.obs[:, None, :] == newest[None]).all(-1).any(-1).all()
+    older = torch.cat([torch.as_tensor(r["obs"]) for r in list(airl.replay.rollouts)[:-1]])
+    assert not (spy.batches[-1][1].obs[:, None, :] == older[None]).all(-1).any(-1).any()
+
+
+def test_expert_rows_are_drawn_by_their_weights(pendulum_demos: Demonstrations) -> None:
+    airl, spy = spied(pendulum_demos, disc_updates=1, disc_batch_size=2000)
+    learn(airl.model, airl)  # (learn sets the callback up again, expert rows included)
+    weights = np.zeros(len(airl.expert["obs"]), np.float32)
+    weights[:5] = 1.0  # only the first five rows can be drawn
+    airl.expert["weight"] = weights
+    airl.train_discriminator()
+    drawn = spy.batches[-1][0].obs
+    allowed = torch.as_tensor(airl.expert["obs"][:5])
+    assert (drawn[:, None, :] == allowed[None]).all(-1).any(-1).all()
+
+
+def test_the_discriminator_budget_never_falls_below_one_step(
+    pendulum_demos: Demonstrations,
+) -> None:
+    airl = AIRLCallback(pendulum_demos, disc_updates=None, disc_sample_ratio=0.01)
+    airl.init_callback(pendulum_trpo(n_steps=64))
+    assert airl.n_disc_updates() == 1  # round(0.01 · 64 / 256) = 0
+    airl.disc_sample_ratio, airl.disc_batch_size = 3.0, 16
+    assert airl.n_disc_updates() == 12  # 3 · 64 / 16
+
+
+def test_log_pi_of_raw_rows_normalises_them_as_the_policy_saw_them(
+    pendulum_demos: Demonstrations,
+) -> None:
+    from sb3_contrib import TRPO
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    env = VecNormalize(make_vec_env("Pendulum-v1", seed=0), norm_reward=False)
+    model = TRPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0)
+    learn(model, AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16))  # statistics move
+    airl = AIRLCallback(pendulum_demos, seed=0)
+    airl.init_callback(model)
+    rows = {k: v[:32] for k, v in airl.expert.items()}
+    assert env.obs_rms.count > 64
+    normalised = torch.as_tensor(env.normalize_obs(rows["obs"]), dtype=torch.float32)
+    with torch.no_grad():
+        dist = model.policy.get_distribution(normalised)
+        expected = dist.log_prob(torch.as_tensor(rows["pi_acts"]))
+    torch.testing.assert_close(airl._log_pi(rows), expected)
