@@ -57,14 +57,13 @@ dist: $(STAMP)
 	rm -rf dist
 	$(PY) -m build --outdir dist .
 
-# Mutation testing of the core modules ([tool.mutmut] in pyproject.toml lists them); slow,
+# Mutation testing of the core modules (benchmarks/mutation_units.py: UNITS); slow,
 # not part of CI. The last score and the surviving mutants: docs/mutation.md.
 mutation: $(STAMP)
 	$(PY) -m pip install -q -c constraints.txt "mutmut==3.10.0"
-	# One OpenMP thread: mutmut forks its workers from a process that has run torch, and a
-	# forked child that enters an OpenMP region of the parent's pool waits forever.
-	OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 $(VENV)/bin/mutmut run --max-children 2 || true
-	OMP_NUM_THREADS=1 $(VENV)/bin/mutmut results
+	# Each core module against its own fast tests, in copies under build/mutation-units (it sets
+	# one OpenMP thread: mutmut forks its workers from a process that has run torch).
+	$(PY) -m benchmarks.mutation_units --each --modules all
 
 clean:
 	rm -rf $(VENV) dist build site mutants *.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -2,13 +2,16 @@
 
     python -m benchmarks.mutation_units            # about 10 minutes on 2 cores
     python -m benchmarks.mutation_units --modules wrappers vec_wrapper reward_file
+    python -m benchmarks.mutation_units --each --modules all   # make mutation: hours
 
-``make mutation`` mutates every core module against the callback's training tests too, which
-takes hours. This run scopes mutmut to the modules below, each against its own fast test
-file, in a copy of the tree under ``build/mutation-units`` (so the checkout's mutmut state and
-``pyproject.toml`` stay as they are), then prints killed / survived per module and writes the
-survivors' names to ``build/mutation-units/survivors.txt``. A score here is a lower bound for
-those modules: the integration tests that ``make mutation`` adds kill more.
+Each run scopes mutmut to the modules given, against their fast test files (``UNITS``
+below), in a copy of the tree under ``build/mutation-units`` (so the checkout's mutmut state
+and ``pyproject.toml`` stay as they are), then prints killed / survived per module and writes
+the survivors' names to ``survivors.txt`` in the copy. With ``--each`` every module gets a
+run and a copy of its own, against its own tests only: that is what ``make mutation`` runs
+over every core module, writing the table to ``build/mutation-units/score.md``. A score here
+is a lower bound: the slow training tests (``test_learning.py``, ``test_resume.py``) that
+also reach these modules are left out, since each mutant would run them.
 """
 
 from __future__ import annotations
@@ -91,31 +94,71 @@ def tally(results: str) -> dict[str, collections.Counter[str]]:
     return counts
 
 
+def run_mutmut(work: Path, max_children: int) -> list[tuple[str, str, str]]:
+    """``mutmut run`` in a prepared copy, then every mutant's (module, name, status)."""
+    mutmut = [str(Path(sys.executable).with_name("mutmut"))]
+    # One OpenMP thread: mutmut forks workers from a process that has run torch, and a forked
+    # child entering an OpenMP region of the parent's thread pool waits forever.
+    env = os.environ | {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    run = [*mutmut, "run", "--max-children", str(max_children)]
+    subprocess.run(run, cwd=work, env=env, check=False)
+    listing = [*mutmut, "results", "--all", "true"]
+    out = subprocess.run(listing, cwd=work, env=env, capture_output=True, text=True).stdout
+    found = statuses(out)
+    survivors = [mutant for _, mutant, status in found if status == "survived"]
+    (work / "survivors.txt").write_text("\n".join(survivors) + "\n")
+    return found
+
+
+def table(found: list[tuple[str, str, str]]) -> str:
+    """Killed / survived per module, and over all of them, as a markdown table."""
+    counts: dict[str, collections.Counter[str]] = collections.defaultdict(collections.Counter)
+    for module, _, status in found:
+        counts[module][status] += 1
+        counts["**all**"][status] += 1
+    lines = [
+        "| module | mutants | killed | survived | other | killed % |",
+        "|---|---|---|---|---|---|",
+    ]
+    for module in [*sorted(m for m in counts if m != "**all**"), "**all**"]:
+        n, killed, survived = (
+            sum(counts[module].values()),
+            counts[module]["killed"],
+            counts[module]["survived"],
+        )
+        if n:
+            other = n - killed - survived
+            lines.append(
+                f"| {module} | {n} | {killed} | {survived} | {other} | {100 * killed / n:.1f} |"
+            )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--work", type=Path, default=Path("build/mutation-units"))
     parser.add_argument("--max-children", type=int, default=2)
     # By default the five with unit tests of their own that session 10 measured.
     first = ["reward_net", "discriminator", "replay", "gae", "recorder"]
-    parser.add_argument("--modules", nargs="+", choices=sorted(UNITS), default=first)
+    parser.add_argument(
+        "--modules", nargs="+", choices=[*sorted(UNITS), "all"], default=first, help="or all"
+    )
+    parser.add_argument(
+        "--each",
+        action="store_true",
+        help="one mutmut run per module, against its own tests only (what make mutation runs)",
+    )
     args = parser.parse_args(argv)
+    names = sorted(UNITS) if "all" in args.modules else args.modules
     root = Path.cwd()
-    prepare(root, args.work, args.modules)
-    mutmut = [str(Path(sys.executable).with_name("mutmut"))]
-    # One OpenMP thread: mutmut forks workers from a process that has run torch, and a forked
-    # child entering an OpenMP region of the parent's thread pool waits forever.
-    env = os.environ | {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    run = [*mutmut, "run", "--max-children", str(args.max_children)]
-    subprocess.run(run, cwd=args.work, env=env, check=False)
-    listing = [*mutmut, "results", "--all", "true"]
-    out = subprocess.run(listing, cwd=args.work, env=env, capture_output=True, text=True).stdout
-    survivors = [mutant for _, mutant, status in statuses(out) if status == "survived"]
-    (args.work / "survivors.txt").write_text("\n".join(survivors) + "\n")
-    print("| module | mutants | killed | survived | other | killed % |\n|---|---|---|---|---|---|")
-    for module, counts in sorted(tally(out).items()):
-        n, killed, survived = sum(counts.values()), counts["killed"], counts["survived"]
-        other = n - killed - survived
-        print(f"| {module} | {n} | {killed} | {survived} | {other} | {100 * killed / n:.1f} |")
+    groups = [[name] for name in names] if args.each else [names]
+    found: list[tuple[str, str, str]] = []
+    for group in groups:
+        work = args.work / group[0] if args.each else args.work
+        prepare(root, work, group)
+        found += [row for row in run_mutmut(work, args.max_children) if row[0] in group]
+        print(table(found), flush=True)  # so far: a long run shows its progress
+    (args.work / "score.md").write_text(table(found) + "\n")
 
 
 if __name__ == "__main__":

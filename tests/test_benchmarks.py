@@ -665,3 +665,22 @@ def test_cut_falls_drops_the_last_steps_of_terminated_episodes_only() -> None:
     unsure = Demonstrations([episode(3, True), episode(10, True)], {"unsure_ends": [1]})
     cut = cut_falls(unsure, 4)
     assert [len(ep) for ep in cut.episodes] == [10] and cut.metadata["unsure_ends"] == [0]
+
+
+def test_mutation_units_cover_every_core_module_and_tally_by_hand() -> None:
+    import tomllib
+
+    from benchmarks.mutation_units import UNITS, table
+
+    config = tomllib.loads(Path("pyproject.toml").read_text())["tool"]["mutmut"]
+    core = {Path(path).stem for path in config["only_mutate"]}
+    assert core == set(UNITS)  # make mutation runs every module [tool.mutmut] names
+    for tests in UNITS.values():
+        assert all(Path(path).is_file() for path in tests)
+    found = [("a", "a.f_1", "killed"), ("a", "a.f_2", "survived"), ("b", "b.g_1", "killed")]
+    found += [("b", "b.g_2", "killed"), ("b", "b.g_3", "timeout")]
+    assert table(found).splitlines()[2:] == [
+        "| a | 2 | 1 | 1 | 0 | 50.0 |",
+        "| b | 3 | 2 | 0 | 1 | 66.7 |",
+        "| **all** | 5 | 3 | 1 | 1 | 60.0 |",
+    ]
