@@ -16,6 +16,7 @@ comparison (they enter the settings, so such a grid has its own work directory).
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from typing import Any
 
@@ -72,6 +73,11 @@ def main(argv: list[str] | None = None) -> int:
         "--reopt-algo", choices=("trpo", "ppo", "sac"), help="the re-optimising learner (--algo)"
     )
     parser.add_argument("--reopt-steps", type=positive_int, help="re-optimisation steps (--steps)")
+    parser.add_argument(
+        "--irl-learner-kwargs",
+        type=json.loads,
+        help="JSON: the learner's settings to change in the AIRL phase only",
+    )
     add_common_flags(parser)
     args = parser.parse_args(argv)
     if args.reopt_round and (not args.snapshot_every or args.reopt_round % args.snapshot_every):
@@ -94,6 +100,8 @@ def main(argv: list[str] | None = None) -> int:
     settings |= {"algo": args.algo} if args.algo != "trpo" else {}
     settings |= {"reopt_algo": args.reopt_algo} if args.reopt_algo != args.algo else {}
     settings |= {"reopt_steps": args.reopt_steps} if args.reopt_steps else {}
+    irl_kwargs = args.irl_learner_kwargs or {}
+    settings |= {"irl_learner_kwargs": irl_kwargs} if irl_kwargs else {}
     name = f"defaults_{args.env.replace('/', '__')}"
     tag = "".join(f"_{key}-{value}" for key, value in overrides.items()).replace(" ", "")
     tag += f"_seeds{args.first_seed}+" if args.first_seed else ""
@@ -102,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     tag += f"_{args.algo}" if args.algo != "trpo" else ""
     tag += f"_reopt-{args.reopt_algo}" if args.reopt_algo != args.algo else ""
     tag += f"_reopt-steps{args.reopt_steps}" if args.reopt_steps else ""
+    tag += "".join(f"_irl-{k}{v}" for k, v in irl_kwargs.items())
     grid = Grid(args.workdir, name, settings, name + tag)
     n_envs, learner = ZOO_PPO[args.env] if args.algo == "ppo" else (1, {})
     common: dict[str, Any] = {"n_envs": n_envs, "checkpoints": args.checkpoints}
@@ -118,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
         phase = Phase(
             args.env,
             args.steps,
-            trpo=learner,
+            trpo=learner | irl_kwargs,
             algo=args.algo,
             airl=kwargs,
             reward_out=reward,
