@@ -28,6 +28,8 @@ from pathlib import Path
 CALLBACK_TESTS = (
     "tests/test_callback.py",
     "tests/test_callback_options.py",
+    "tests/test_callback_rounds.py",
+    "tests/test_callback_setup.py",
     "tests/test_robustness.py",
 )
 

@@ -89,7 +89,7 @@ def gae(
     return adv
 
 
-@pytest.mark.parametrize("policy_reward", ["f", "g", "gail"])
+@pytest.mark.parametrize("policy_reward", ["f", "g", "gail", "f of (s, a)"])
 def test_relabelled_rewards_and_gae(pendulum_demos: Demonstrations, policy_reward: str) -> None:
     # n_envs=2, episodes truncated by a 7-step time limit inside a 16-step rollout.
     env = make_vec_env("Pendulum-v1", n_envs=2, seed=0, env_kwargs={"max_episode_steps": 7})
@@ -99,8 +99,9 @@ def test_relabelled_rewards_and_gae(pendulum_demos: Demonstrations, policy_rewar
         entropy_weight=0.5,
         seed=0,
         disc_batch_size=16,
-        policy_reward="f" if policy_reward == "gail" else policy_reward,  # type: ignore[arg-type]
+        policy_reward="g" if policy_reward == "g" else "f",
         discriminator="gail" if policy_reward == "gail" else "airl",
+        state_only=policy_reward != "f of (s, a)",
     )
     snap = learn(model, airl).snapshots[0]
 
@@ -121,13 +122,13 @@ def test_relabelled_rewards_and_gae(pendulum_demos: Demonstrations, policy_rewar
         )
         obs, next_obs = (torch.as_tensor(snap[k].reshape(32, -1)) for k in ("obs", "next_obs"))
         terminated = torch.as_tensor(snap["terminated"].reshape(32))
+        acts = torch.as_tensor(np.clip(snap["actions"].reshape(32, 1), -2, 2))  # executed
         if isinstance(net, GAILNet):
-            acts = torch.as_tensor(np.clip(snap["actions"].reshape(32, 1), -2, 2))
             d = net.logits(obs, acts).numpy().reshape(16, 2)
             learned = d  # log D − log(1 − D) with D = σ(d)
         else:
-            f = net.f(obs, None, next_obs, terminated).numpy().reshape(16, 2)
-            learned = f if policy_reward == "f" else net.g(obs).numpy().reshape(16, 2)
+            f = net.f(obs, acts, next_obs, terminated).numpy().reshape(16, 2)
+            learned = f if policy_reward != "g" else net.g(obs).numpy().reshape(16, 2)
     bootstrap = np.where(truncated_steps, 0.9 * terminal_values, 0.0)
     expected = learned - 0.5 * snap["log_probs"] + bootstrap
     np.testing.assert_allclose(snap["rewards"], expected, rtol=1e-5, atol=1e-5)
@@ -238,8 +239,12 @@ def test_bad_policy_reward_is_refused(pendulum_demos: Demonstrations) -> None:
 
 def test_off_policy_algorithms_are_refused(pendulum_demos: Demonstrations) -> None:
     model = SAC("MlpPolicy", "Pendulum-v1", learning_starts=10, seed=0)
-    with pytest.raises(UnsupportedAlgorithmError, match="on-policy"):
+    with pytest.raises(UnsupportedAlgorithmError) as caught:
         model.learn(20, callback=AIRLCallback(pendulum_demos))
+    assert str(caught.value) == (
+        "AIRLCallback works with on-policy algorithms (TRPO, PPO, A2C), not SAC: its replay "
+        "buffer holds no rollout to relabel. Use sb3_contrib.TRPO or stable_baselines3.PPO."
+    )
 
 
 @pytest.mark.parametrize("algo", [TRPO, PPO, A2C])

@@ -176,3 +176,25 @@ def test_log_pi_of_raw_rows_normalises_them_as_the_policy_saw_them(
         dist = model.policy.get_distribution(normalised)
         expected = dist.log_prob(torch.as_tensor(rows["pi_acts"]))
     torch.testing.assert_close(airl._log_pi(rows), expected)
+
+
+@pytest.mark.parametrize("absorbing", [True, False])  # with absorbing rows added or not
+def test_the_replay_samples_with_the_callbacks_own_generator(
+    absorbing: bool, pendulum_demos: Demonstrations
+) -> None:
+    airl = AIRLCallback(
+        pendulum_demos, seed=0, disc_batch_size=16, replay="reservoir", absorbing=absorbing
+    )
+    model = pendulum_trpo()
+    airl.init_callback(model)
+    generators = []
+    add = airl.replay.add
+
+    def spy(rows: Any, generator: torch.Generator | None = None) -> None:
+        generators.append(generator)
+        add(rows, generator)
+
+    airl.replay.add = spy  # type: ignore[method-assign]
+    learn(model, airl, rollouts=2)
+    assert len(generators) == 2 and all(g is airl.generator for g in generators)
+    assert airl.uses_absorbing == absorbing

@@ -40,3 +40,47 @@ def test_episode_weighting_leaves_every_absorbing_row_at_one(
     cartpole_demos: Demonstrations,
 ) -> None:
     assert ready(cartpole_demos, absorbing_weight="episode")._absorbing_weights([10, 20]) is None
+
+
+def test_an_env_without_a_spec_has_no_time_limit(pendulum_demos: Demonstrations) -> None:
+    from gymnasium.envs.classic_control import PendulumEnv
+    from sb3_contrib import TRPO
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    env = DummyVecEnv([PendulumEnv])  # made directly, not by gym.make: spec is None
+    airl = AIRLCallback(pendulum_demos, seed=0)
+    airl.init_callback(TRPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0))
+    assert airl.time_limit is None
+
+
+def test_episode_ends_that_were_a_guess_are_resolved_against_the_time_limit(
+    pendulum_demos: Demonstrations,
+) -> None:
+    from sb3_contrib import TRPO
+
+    from airl_wrappers import Episode
+
+    # imitation's files: every end flagged terminal, unsure which were time limits.
+    episodes = [Episode(ep.obs, ep.acts, ep.rewards, True, False) for ep in pendulum_demos.episodes]
+    assert len(episodes[0]) == 200  # Pendulum-v1's limit
+    short = episodes[1]
+    episodes[1] = Episode(short.obs[:51], short.acts[:50], short.rewards[:50], True, False)
+    unsure = Demonstrations(episodes, {"unsure_ends": list(range(len(episodes)))})
+    airl = AIRLCallback(unsure, seed=0)
+    env = make_vec_env("Pendulum-v1", n_envs=1, seed=0)
+    airl.init_callback(TRPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0))
+    ends = [(ep.terminated, ep.truncated) for ep in airl.demonstrations.episodes]
+    assert ends[0] == (False, True) and ends[1] == (True, False)
+    assert airl.demonstrations.metadata["unsure_ends"] == [1]
+
+
+def test_a_loaded_state_builds_the_reward_model_it_was_saved_with(
+    cartpole_demos: Demonstrations,
+) -> None:
+    saved = ready(cartpole_demos, g_hidden=(8,), h_hidden=(4,))
+    fresh = AIRLCallback(cartpole_demos, seed=0)  # the default widths
+    fresh.load_state_dict(saved.state_dict())
+    env = make_vec_env("CartPole-v1", n_envs=1, seed=0)
+    fresh.init_callback(PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0))
+    assert fresh.reward_net is not None
+    assert fresh.reward_net.config.g_hidden == (8,) and fresh.reward_net.config.h_hidden == (4,)
