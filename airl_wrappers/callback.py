@@ -252,19 +252,23 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
         self.device = self.model.device
         if self.reward_net is None:
             pending = self._pending_state
-            self._build(
-                RewardNetConfig.from_dict(pending["config"]) if pending else self._new_config()
-            )
+            config = RewardNetConfig.from_dict(pending["config"]) if pending else self._new_config()
+            self._check_fits(config)  # before a loaded state's weights meet the wrong shapes
+            self._build(config)
         assert self.reward_net is not None
-        if (self.reward_net.config.obs_dim, self.reward_net.config.act_dim) != (
-            obs_dim(self.obs_space),
-            action_dim(self.act_space),
-        ):
-            raise ValueError("the checkpoint's reward model was built for other spaces")
         self.expert: Rollout = self._expert_rows()
         if not self.uses_absorbing and self.expert["terminated"].any():
             self._warn_horizon()
         self._allocate()
+
+    def _check_fits(self, config: RewardNetConfig) -> None:
+        env = (obs_dim(self.obs_space), action_dim(self.act_space))
+        if (config.obs_dim, config.act_dim) != env:
+            raise ValueError(
+                f"the checkpoint's reward model was built for {config.obs_dim}-dimensional "
+                f"observations and {config.act_dim}-dimensional actions, and this env has "
+                f"{env[0]} and {env[1]}: resume it with the env it was trained on"
+            )
 
     # --- during the rollout --------------------------------------------------------------
     def _on_rollout_start(self) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import gymnasium as gym
@@ -341,3 +342,99 @@ def test_reward_is_saved_when_training_ends(pendulum_demos: Demonstrations, tmp_
     path = tmp_path / "end.airl"
     learn(model, AIRLCallback(pendulum_demos, seed=0, save_reward_path=path))
     assert load_reward(path).metadata["extra"]["rounds"] == 1
+
+
+def test_the_defaults_are_the_measured_ones() -> None:
+    import inspect
+
+    params = inspect.signature(AIRLCallback.__init__).parameters
+    chosen = {  # each chosen by a measurement in docs/results.md; the docstring gives its number
+        "replay_iterations": 20,
+        "entropy_weight": 0.1,
+        "disc_sample_ratio": 4.0,
+        "disc_batch_size": 256,
+        "disc_lr": 1e-3,
+        "disc_grad_penalty": 1e-3,
+        "policy_reward": "g",
+        "log_pi": "sampled",
+        "absorbing": True,
+        "absorbing_weight": "horizon",
+        "absorbing_log_pi": "zero",
+        "verbose": 0,
+    }
+    assert {name: params[name].default for name in chosen} == chosen
+
+
+def test_construction_options_reach_the_callback(
+    pendulum_demos: Demonstrations, tmp_path: Any
+) -> None:
+    path = pendulum_demos.save(tmp_path / "demos.npz")
+    airl = AIRLCallback(path, seed=3, verbose=1, entropy_weight=0.0, replay_current_share=0.0)
+    assert airl.demonstrations.n_transitions == pendulum_demos.n_transitions  # loaded from disk
+    assert (airl.seed, airl.verbose, airl.entropy_weight) == (3, 1, 0.0)
+    assert AIRLCallback(pendulum_demos, replay_current_share=0.5).replay_current_share == 0.5
+    every = AIRLCallback(pendulum_demos, save_reward_every=1, save_reward_path=tmp_path / "r")
+    assert every.save_reward_every == 1
+    with pytest.raises(ValueError) as caught:
+        AIRLCallback(pendulum_demos, save_reward_every=0, save_reward_path=tmp_path / "r")
+    assert str(caught.value) == (
+        "save_reward_every needs a positive number of rounds and a save_reward_path to number "
+        f"the snapshots after (got 0, {tmp_path / 'r'})"
+    )
+
+
+@pytest.mark.parametrize(
+    ("option", "choices"),
+    [
+        ("policy_reward", '"f" or "g"'),
+        ("discriminator", '"airl" or "gail"'),
+        ("absorbing_weight", '"episode" or "horizon"'),
+        ("absorbing_log_pi", '"zero" or "mean"'),
+        ("log_pi", '"clipped" or "sampled"'),
+    ],
+)
+def test_a_bad_choice_is_named_with_its_choices(
+    pendulum_demos: Demonstrations, option: str, choices: str
+) -> None:
+    with pytest.raises(ValueError) as caught:
+        AIRLCallback(pendulum_demos, **{option: "nope"})  # type: ignore[arg-type]
+    assert str(caught.value) == f"{option} must be {choices}, got 'nope'"
+
+
+def test_a_checkpoint_for_other_spaces_is_refused_by_name(
+    pendulum_demos: Demonstrations, cartpole_demos: Demonstrations
+) -> None:
+    cartpole = AIRLCallback(cartpole_demos, seed=0)
+    cartpole.init_callback(PPO("MlpPolicy", make_vec_env("CartPole-v1", seed=0), n_steps=64))
+    pendulum = AIRLCallback(pendulum_demos, seed=0)
+    pendulum.load_state_dict(cartpole.state_dict())
+    model = TRPO("MlpPolicy", make_vec_env("Pendulum-v1", seed=0), n_steps=64, batch_size=64)
+    with pytest.raises(ValueError) as caught:
+        pendulum.init_callback(model)
+    assert str(caught.value) == (
+        "the checkpoint's reward model was built for 4-dimensional observations and "
+        "2-dimensional actions, and this env has 3 and 1: resume it with the env it was "
+        "trained on"
+    )
+    # (A callback already built meets another env's spaces in its demonstrations' check first.)
+
+
+@pytest.mark.parametrize("absorbing", [True, False])
+def test_the_horizon_warning_comes_at_set_up_only_without_absorbing_states(
+    pendulum_demos: Demonstrations, absorbing: bool
+) -> None:
+    from airl_wrappers import Episode
+    from airl_wrappers.errors import VariableHorizonWarning
+
+    first, *rest = pendulum_demos.episodes
+    cut = Episode(
+        first.obs[:41], first.acts[:40], None if first.rewards is None else first.rewards[:40], True
+    )
+    ended = Demonstrations([cut, *rest])
+    model = TRPO("MlpPolicy", make_vec_env("Pendulum-v1", seed=0), n_steps=64, batch_size=64)
+    for demos, expected in ((ended, not absorbing), (pendulum_demos, False)):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            AIRLCallback(demos, seed=0, absorbing=absorbing).init_callback(model)
+        warned = [w for w in caught if issubclass(w.category, VariableHorizonWarning)]
+        assert len(warned) == int(expected)
