@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 
@@ -84,3 +85,77 @@ def test_a_loaded_state_builds_the_reward_model_it_was_saved_with(
     fresh.init_callback(PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0))
     assert fresh.reward_net is not None
     assert fresh.reward_net.config.g_hidden == (8,) and fresh.reward_net.config.h_hidden == (4,)
+
+
+def pendulum_ready(demos: Demonstrations, **options: object) -> AIRLCallback:
+    from sb3_contrib import TRPO
+
+    env = make_vec_env("Pendulum-v1", n_envs=1, seed=0)
+    airl = AIRLCallback(demos, seed=0, **options)  # type: ignore[arg-type]
+    airl.init_callback(TRPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0))
+    return airl
+
+
+@pytest.mark.parametrize("absorbing", [True, False])
+def test_gail_gets_a_state_action_net_of_its_own_width(
+    pendulum_demos: Demonstrations, absorbing: bool
+) -> None:
+    config = pendulum_ready(
+        pendulum_demos, discriminator="gail", g_hidden=(), absorbing=absorbing
+    ).reward_net.config  # type: ignore[union-attr]
+    assert (config.g_hidden, config.h_hidden, config.kind) == ((32, 32), (), "gail")
+    assert config.state_only is False and config.absorbing is absorbing
+    wide = pendulum_ready(pendulum_demos, discriminator="gail", g_hidden=(8,))
+    assert wide.reward_net is not None and wide.reward_net.config.g_hidden == (8,)
+
+
+def test_an_undiscounted_run_with_absorbing_states_is_refused_by_name(
+    pendulum_demos: Demonstrations,
+) -> None:
+    with pytest.raises(ValueError) as caught:
+        pendulum_ready(pendulum_demos, gamma=1.0)
+    assert str(caught.value) == (
+        "absorbing states need a discount below 1, and gamma is 1.0: pass "
+        "AIRLCallback(gamma=0.99), or absorbing=False for an env that never terminates"
+    )
+
+
+@pytest.mark.parametrize("scaling", ["expert", "none", "bounds"])
+def test_the_reward_model_starts_with_the_chosen_scaling(
+    pendulum_demos: Demonstrations, scaling: str
+) -> None:
+    airl = pendulum_ready(pendulum_demos, obs_scaling=scaling)
+    assert airl.reward_net is not None
+    obs = np.concatenate([ep.obs for ep in pendulum_demos.episodes]).astype(np.float64)
+    expected = {
+        "expert": (obs.mean(0), obs.std(0)),
+        "none": (np.zeros(3), np.ones(3)),
+        "bounds": (np.zeros(3), np.array([1.0, 1.0, 8.0])),  # Pendulum's box: ±1, ±1, ±8
+    }[scaling]
+    np.testing.assert_allclose(airl.reward_net.obs_mean.numpy(), expected[0], rtol=1e-5)
+    np.testing.assert_allclose(airl.reward_net.obs_std.numpy(), expected[1], rtol=1e-5)
+
+
+def test_the_trainer_gets_the_callbacks_discriminator_settings(
+    pendulum_demos: Demonstrations,
+) -> None:
+    airl = pendulum_ready(pendulum_demos, disc_grad_penalty=0.25)
+    assert airl.trainer is not None and airl.trainer.grad_penalty == 0.25
+    assert airl.trainer.generator is airl.generator
+
+
+def test_the_sampling_seed_is_the_callbacks_or_drawn_over_31_bits(
+    pendulum_demos: Demonstrations,
+) -> None:
+    import torch
+    from sb3_contrib import TRPO
+
+    torch.manual_seed(123)  # the global stream must not decide a given seed
+    assert pendulum_ready(pendulum_demos).generator.initial_seed() == 0
+    drawn = []
+    for i in range(24):
+        airl = AIRLCallback(pendulum_demos)  # no seed: one drawn from the global stream
+        torch.manual_seed(i)
+        airl.init_callback(TRPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=64))
+        drawn.append(airl.generator.initial_seed())
+    assert all(0 <= s < 2**31 for s in drawn) and max(drawn) > 2**30 and len(set(drawn)) > 20
