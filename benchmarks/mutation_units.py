@@ -2,7 +2,7 @@
 
     python -m benchmarks.mutation_units            # about 10 minutes on 2 cores
     python -m benchmarks.mutation_units --modules wrappers vec_wrapper reward_file
-    python -m benchmarks.mutation_units --each --modules all   # make mutation: hours
+    python -m benchmarks.mutation_units --each --modules all   # make mutation: ~50 min
 
 Each run scopes mutmut to the modules given, against their fast test files (``UNITS``
 below), in a copy of the tree under ``build/mutation-units`` (so the checkout's mutmut state
@@ -86,14 +86,6 @@ def statuses(results: str) -> list[tuple[str, str, str]]:
         for line in results.splitlines()
     )
     return [(m.group(2), m.group(1), m.group(3).strip()) for m in found if m]
-
-
-def tally(results: str) -> dict[str, collections.Counter[str]]:
-    """Statuses per module from ``mutmut results --all true``."""
-    counts: dict[str, collections.Counter[str]] = collections.defaultdict(collections.Counter)
-    for module, _, status in statuses(results):
-        counts[module][status] += 1
-    return counts
 
 
 def run_mutmut(work: Path, max_children: int) -> list[tuple[str, str, str]]:
