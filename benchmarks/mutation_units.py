@@ -150,7 +150,7 @@ def main(argv: list[str] | None = None) -> None:
     for group in groups:
         work = args.work / group[0] if args.each else args.work
         prepare(root, work, group)
-        found += [row for row in run_mutmut(work, args.max_children) if row[0] in group]
+        found += run_mutmut(work, args.max_children)  # only ``group`` is mutated there
         print(table(found), flush=True)  # so far: a long run shows its progress
     (args.work / "score.md").write_text(table(found) + "\n")
 

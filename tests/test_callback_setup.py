@@ -2,20 +2,30 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 
 from airl_wrappers import AIRLCallback, Demonstrations
+from tests.test_callback_options import pendulum_trpo
 
 
-def ready(demos: Demonstrations, **options: object) -> AIRLCallback:
-    env = make_vec_env("CartPole-v1", n_envs=1, seed=0)
-    model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0)
+def cartpole_ppo() -> PPO:
+    return PPO("MlpPolicy", make_vec_env("CartPole-v1", seed=0), n_steps=64, batch_size=64, seed=0)
+
+
+def ready(demos: Demonstrations, model: Any = None, **options: object) -> AIRLCallback:
+    """A callback set up (seed 0) on ``model``, by default a CartPole PPO."""
     airl = AIRLCallback(demos, seed=0, **options)  # type: ignore[arg-type]
-    airl.init_callback(model)
+    airl.init_callback(cartpole_ppo() if model is None else model)
     return airl
+
+
+def pendulum_ready(demos: Demonstrations, **options: object) -> AIRLCallback:
+    return ready(demos, pendulum_trpo(), **options)
 
 
 def test_an_absorbing_row_weighs_the_horizon_its_episode_did_not_live(
@@ -49,16 +59,13 @@ def test_an_env_without_a_spec_has_no_time_limit(pendulum_demos: Demonstrations)
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     env = DummyVecEnv([PendulumEnv])  # made directly, not by gym.make: spec is None
-    airl = AIRLCallback(pendulum_demos, seed=0)
-    airl.init_callback(TRPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0))
-    assert airl.time_limit is None
+    model = TRPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0)
+    assert ready(pendulum_demos, model).time_limit is None
 
 
 def test_episode_ends_that_were_a_guess_are_resolved_against_the_time_limit(
     pendulum_demos: Demonstrations,
 ) -> None:
-    from sb3_contrib import TRPO
-
     from airl_wrappers import Episode
 
     # imitation's files: every end flagged terminal, unsure which were time limits.
@@ -67,9 +74,7 @@ def test_episode_ends_that_were_a_guess_are_resolved_against_the_time_limit(
     short = episodes[1]
     episodes[1] = Episode(short.obs[:51], short.acts[:50], short.rewards[:50], True, False)
     unsure = Demonstrations(episodes, {"unsure_ends": list(range(len(episodes)))})
-    airl = AIRLCallback(unsure, seed=0)
-    env = make_vec_env("Pendulum-v1", n_envs=1, seed=0)
-    airl.init_callback(TRPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0))
+    airl = pendulum_ready(unsure)
     ends = [(ep.terminated, ep.truncated) for ep in airl.demonstrations.episodes]
     assert ends[0] == (False, True) and ends[1] == (True, False)
     assert airl.demonstrations.metadata["unsure_ends"] == [1]
@@ -81,19 +86,9 @@ def test_a_loaded_state_builds_the_reward_model_it_was_saved_with(
     saved = ready(cartpole_demos, g_hidden=(8,), h_hidden=(4,))
     fresh = AIRLCallback(cartpole_demos, seed=0)  # the default widths
     fresh.load_state_dict(saved.state_dict())
-    env = make_vec_env("CartPole-v1", n_envs=1, seed=0)
-    fresh.init_callback(PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0))
+    fresh.init_callback(cartpole_ppo())
     assert fresh.reward_net is not None
     assert fresh.reward_net.config.g_hidden == (8,) and fresh.reward_net.config.h_hidden == (4,)
-
-
-def pendulum_ready(demos: Demonstrations, **options: object) -> AIRLCallback:
-    from sb3_contrib import TRPO
-
-    env = make_vec_env("Pendulum-v1", n_envs=1, seed=0)
-    airl = AIRLCallback(demos, seed=0, **options)  # type: ignore[arg-type]
-    airl.init_callback(TRPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0))
-    return airl
 
 
 @pytest.mark.parametrize("absorbing", [True, False])
