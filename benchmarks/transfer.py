@@ -4,6 +4,7 @@
     python -m benchmarks.transfer --task ant --seeds 5 --steps 500000 --transfer-steps 500000
     python -m benchmarks.transfer --task ant-gymnasium --seeds 3   # the earlier, Ant-v5 pair
     python -m benchmarks.transfer --task pointmaze-validation --seeds 2 --disc-weight-decay 1e-3
+    python -m benchmarks.transfer --task pointmaze --seeds 5 --algo ppo   # PPO in every phase
 
 Methods, each scored by the TRUE return of its final policy on the test env (deterministic
 actions, ``--eval-episodes`` episodes):
@@ -14,6 +15,8 @@ actions, ``--eval-episodes`` episodes):
   on the test env as it is (GAIL learns no reward to transfer).
 - ``oracle``: TRPO on the test env's true reward, with the re-optimisation budget.
 - ``random``: uniform random actions on the test env.
+
+``--algo ppo`` makes every learner above, the oracle's included, SB3's PPO instead of TRPO.
 
 Defaults (``TASKS`` below) are the paper's where it gives them: Alg. 1's policy reward f − α
 log π, a linear g (an MLP on the point mass, see ``TASKS``), α = 1.0 on the point mass and 0.1
@@ -159,6 +162,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--demos", type=Path, help="other demonstrations of the train env than the shipped ones"
     )
+    parser.add_argument(
+        "--algo",
+        choices=("trpo", "ppo"),
+        default="trpo",
+        help="every method's learner: TRPO, or SB3's PPO with the task's rollout, discount and "
+        "networks (its own defaults otherwise)",
+    )
     add_common_flags(parser)
     return parser
 
@@ -171,7 +181,11 @@ def settings_of(args: argparse.Namespace) -> tuple[Task, dict[str, Any]]:
         if getattr(args, name) is not None:
             setattr(task, name, getattr(args, name))
     task.trpo = with_n_steps(task.trpo, args.n_steps, task.n_envs)
+    if args.algo == "ppo":
+        task.trpo = ppo_kwargs(task.trpo)
     settings = asdict(task) | {"task": args.task, "eval_episodes": args.eval_episodes}
+    if args.algo != "trpo":  # only when given, like --demos
+        settings["algo"] = args.algo
     # Only when given, so that the grids run without them keep their hash.
     if args.demos is not None:
         settings["demos"] = str(args.demos)
@@ -179,11 +193,24 @@ def settings_of(args: argparse.Namespace) -> tuple[Task, dict[str, Any]]:
     return task, json.loads(json.dumps(settings, default=str))
 
 
+# TRPO's trust-region settings; PPO's target_kl is another thing (an early stop), so it goes too.
+TRPO_ONLY = frozenset(
+    {"n_critic_updates", "cg_max_steps", "cg_damping", "line_search_shrinking_factor"}
+    | {"line_search_max_iter", "sub_sampling_factor", "target_kl"}
+)
+
+
+def ppo_kwargs(trpo: dict[str, Any]) -> dict[str, Any]:
+    """A task's TRPO keyword arguments as PPO's: the same rollout, discount, GAE and networks."""
+    return {key: value for key, value in trpo.items() if key not in TRPO_ONLY}
+
+
 def make_methods(
     task: Task, workdir: Path, args: argparse.Namespace
 ) -> dict[str, Callable[[int], Record]]:
     """The benchmark's methods, each ``seed -> result record``."""
     common: dict[str, Any] = {"n_envs": task.n_envs, "trpo": task.trpo, "normalize": task.normalize}
+    common |= {"algo": args.algo}
     common |= {"checkpoints": args.checkpoints, "progress": not args.no_progress}
     episodes = args.eval_episodes
 
@@ -255,6 +282,7 @@ def main(argv: list[str] | None = None) -> int:
     name = f"transfer_{args.task}"
     # Other demonstrations: outputs beside, not over, the shipped demos' table.
     out_name = name if args.demos is None else f"{name}_{args.demos.parent.name}"
+    out_name += f"_{args.algo}" if args.algo != "trpo" else ""
     grid = Grid(args.workdir, name, settings, out_name)
     records = grid.run(make_methods(task, grid.workdir, args), args.seeds)
     if records is None:  # other processes are still running part of the grid

@@ -261,6 +261,30 @@ def test_transfer_pointmaze_smoke_and_rerun(tmp_path: Path, capsys: Any) -> None
     assert rerun == summary
 
 
+def test_transfer_algo_ppo_drops_trpo_settings_and_keeps_the_trpo_hash() -> None:
+    parser = transfer.build_parser()
+    trpo_task, trpo_settings = transfer.settings_of(parser.parse_args(["--task", "ant"]))
+    ppo_task, ppo_settings = transfer.settings_of(
+        parser.parse_args(["--task", "ant", "--algo", "ppo"])
+    )
+    assert "algo" not in trpo_settings and ppo_settings["algo"] == "ppo"
+    assert {"n_critic_updates", "target_kl"} & set(trpo_task.trpo) == {"n_critic_updates"}
+    assert not set(ppo_task.trpo) & transfer.TRPO_ONLY
+    kept = {k: v for k, v in trpo_task.trpo.items() if k not in transfer.TRPO_ONLY}
+    assert ppo_task.trpo == kept and ppo_task.trpo["n_steps"] == 10_000
+    # SB3's PPO accepts every setting that is left
+    PPO("MlpPolicy", "Pendulum-v1", device="cpu", **(ppo_task.trpo | {"n_steps": 1000}))
+
+
+def test_transfer_algo_ppo_trains_the_oracle_with_ppo(tmp_path: Path, capsys: Any) -> None:
+    argv = ["--task", "pointmaze", "--transfer-steps", "2048", "--methods", "oracle"]
+    run_twice(transfer.main, [*argv, "--algo", "ppo"], tmp_path, capsys)
+    model = PPO.load(tmp_path / "work" / "oracle" / "seed0" / "rl" / "model.zip", device="cpu")
+    assert model.n_epochs == 10 and model.num_timesteps == 2048
+    assert (tmp_path / "out" / "transfer_pointmaze_ppo.json").is_file()
+    assert not (tmp_path / "out" / "transfer_pointmaze.json").exists()
+
+
 @pytest.mark.slow
 def test_imitation_pendulum_smoke_and_rerun(tmp_path: Path, capsys: Any) -> None:
     argv = ["--env", "Pendulum-v1", "--steps", "2000"]
