@@ -1,8 +1,7 @@
 """Read other libraries' demonstration formats into `Demonstrations`.
 
 Nothing here imports imitation or Minari. The layouts, checked against imitation's
-``data/serialize.py`` and ``data/huggingface_utils.py``, datasets 5.2 ``save_to_disk`` and
-minari 0.5.4's ``hdf5_storage.py`` and ``arrow_storage.py``:
+``data/serialize.py`` and ``data/huggingface_utils.py`` and datasets 5.2 ``save_to_disk``:
 
 * imitation's old ``.npz``: ``obs`` (T+1 rows per trajectory), ``acts`` and optional ``rews``
   concatenated, one ``terminal`` flag per trajectory, ``indices`` = cumulative lengths
@@ -12,11 +11,7 @@ minari 0.5.4's ``hdf5_storage.py`` and ``arrow_storage.py``:
   (``_data_files`` names the shards), ``dataset_info.json`` and ``data-0000i-of-0000N.arrow``
   shards in Arrow IPC *stream* format, one row per trajectory: list columns ``obs``,
   ``acts``, ``infos`` (jsonpickled strings), ``rews`` if saved, and a bool ``terminal``.
-* Minari >= 0.5: ``<dataset>/data/metadata.json``, whose ``data_format`` is ``hdf5`` (the
-  default: ``data/main_data.hdf5``, groups ``episode_<id>`` holding ``observations`` (T+1),
-  ``actions``, ``rewards``, ``terminations``, ``truncations``) or ``arrow``/``parquet``
-  (``data/<id>/part-0.arrow`` in IPC *file* format, or ``.parquet``: one row per observation,
-  Box rows flattened, actions, rewards and flags padded with one last row).
+* Minari >= 0.5: a dataset folder, read by `airl_wrappers.minari_format`.
 
 imitation's ``terminal`` maps to ``terminated`` (else ``truncated``), except that its
 rollouts mark time-limit truncations terminal too: where the last step's info survives
@@ -25,7 +20,6 @@ rollouts mark time-limit truncations terminal too: where the last step's info su
 
 from __future__ import annotations
 
-import importlib
 import json
 import os
 from collections.abc import Iterable, Mapping
@@ -34,8 +28,19 @@ from typing import Any
 
 import numpy as np
 
+from airl_wrappers.arrow_columns import NO_DICT, arrow_to_numpy, optional_module
 from airl_wrappers.demonstrations import Demonstrations, Episode
 from airl_wrappers.errors import DemonstrationsError
+from airl_wrappers.minari_format import load_minari, minari_dirs
+
+__all__ = [
+    "FORMATS",
+    "from_trajectories",
+    "load_demonstrations",
+    "load_imitation",
+    "load_minari",
+    "resolve_time_limits",
+]
 
 PathLike = str | os.PathLike[str]
 FORMATS = (
@@ -44,16 +49,6 @@ FORMATS = (
     "imitation HuggingFace-datasets folder (state.json, dataset_info.json, data-*.arrow)",
     "Minari dataset folder (data/metadata.json with data_format)",
 )
-_NO_DICT = "Dict/Tuple observation or action spaces are not supported; flatten them first"
-_MINARI_KEYS = ("observations", "actions", "rewards", "terminations", "truncations")
-
-
-def _optional(module: str, what: str) -> Any:
-    try:
-        return importlib.import_module(module)
-    except ImportError:
-        name = module.split(".")[0]
-        raise DemonstrationsError(f"reading {what} needs {name}: pip install {name}") from None
 
 
 def _ended(terminal: Any, last_info: Any) -> bool:
@@ -119,7 +114,7 @@ def from_trajectories(
                 "expected imitation Trajectory objects"
             )
         if isinstance(traj.obs, Mapping) or type(traj.obs).__name__ == "DictObs":
-            raise DemonstrationsError(f"trajectory {i}: {_NO_DICT}")
+            raise DemonstrationsError(f"trajectory {i}: {NO_DICT}")
         rews, infos = getattr(traj, "rews", None), getattr(traj, "infos", None)
         last = infos[-1] if infos is not None and len(infos) else None
         end = _ended(traj.terminal, last)
@@ -179,33 +174,8 @@ def load_imitation(path: PathLike) -> Demonstrations:
     return Demonstrations(episodes, {"source": "imitation-npz", "path": str(path)} | _flags(unsure))
 
 
-def _arrow_to_numpy(arr: Any, what: str) -> np.ndarray:
-    """Nested Arrow lists (variable or fixed size, not ragged) -> one numeric ndarray."""
-    import pyarrow.types as pat
-
-    shape = [len(arr)]
-    while True:
-        if arr.null_count:
-            raise DemonstrationsError(f"{what} contains missing (null) values")
-        if pat.is_fixed_size_list(arr.type):
-            shape.append(arr.type.list_size)
-        elif pat.is_list(arr.type) or pat.is_large_list(arr.type):
-            lengths = arr.value_lengths().to_numpy(zero_copy_only=False)
-            if len(lengths) and np.any(lengths != lengths[0]):
-                raise DemonstrationsError(f"{what} is ragged (rows of different lengths)")
-            shape.append(int(lengths[0]) if len(lengths) else 0)
-        else:
-            break
-        arr = arr.flatten()
-    if pat.is_struct(arr.type):
-        raise DemonstrationsError(f"{what} holds structs: {_NO_DICT}")
-    if not (pat.is_integer(arr.type) or pat.is_floating(arr.type) or pat.is_boolean(arr.type)):
-        raise DemonstrationsError(f"{what} has Arrow type {arr.type}, not numbers")
-    return np.asarray(arr.to_numpy(zero_copy_only=False)).reshape(shape)
-
-
 def _load_imitation_hf(path: Path) -> Demonstrations:
-    pa = _optional("pyarrow", "imitation HuggingFace-datasets trajectories")
+    pa = optional_module("pyarrow", "imitation HuggingFace-datasets trajectories")
     try:
         files = [
             path / f["filename"]
@@ -237,108 +207,9 @@ def _load_imitation_hf(path: Path) -> Demonstrations:
         end = _ended(terminal, last)
         if end and not _says_time_limit(last):
             unsure.append(i)
-        arrays = {k: _arrow_to_numpy(v, f"{path} trajectory {i} {k}") for k, v in row.items()}
+        arrays = {k: arrow_to_numpy(v, f"{path} trajectory {i} {k}") for k, v in row.items()}
         episodes.append(Episode(arrays["obs"], arrays["acts"], arrays.get("rews"), end, not end))
     return Demonstrations(episodes, {"source": "imitation-hf", "path": str(path)} | _flags(unsure))
-
-
-def _minari_dirs(root: Path) -> tuple[Path, dict[str, Any]] | None:
-    """(data folder, metadata) of a Minari dataset at ``root`` (or its data folder)."""
-    for meta_file in (root / "data" / "metadata.json", root / "metadata.json"):
-        try:
-            meta = json.loads(meta_file.read_text())
-        except (OSError, ValueError):
-            continue
-        if isinstance(meta, dict) and "data_format" in meta:
-            return (root / "data" if (root / "data").is_dir() else root), meta
-    return None
-
-
-def _fit(arr: np.ndarray, space: Mapping[str, Any], what: str) -> np.ndarray:
-    """Reshape flat Box rows to the space's shape; reject what does not fit."""
-    shape = {"Box": space.get("shape"), "Discrete": ()}.get(str(space.get("type")))
-    if shape is None or arr.shape[1:] == tuple(shape):
-        return arr
-    if arr.ndim == 2 and arr.shape[1] == int(np.prod(shape)):
-        return arr.reshape(len(arr), *shape)
-    raise DemonstrationsError(
-        f"{what} have shape {arr.shape[1:]}, the space {space.get('type')}{list(shape)} "
-        "(JPEG-encoded images are not supported: record with jpeg_encoding=False)"
-    )
-
-
-def load_minari(path_or_dataset_dir: PathLike) -> Demonstrations:
-    """Read a local Minari dataset folder, or a dataset id under ``$MINARI_DATASETS_PATH``
-    (default ``~/.minari/datasets``). HDF5 needs ``h5py``; arrow/parquet need ``pyarrow``."""
-    root = Path(path_or_dataset_dir)
-    home = Path(os.environ.get("MINARI_DATASETS_PATH", Path.home() / ".minari" / "datasets"))
-    if not root.exists() and not root.is_absolute() and (home / root).exists():
-        root = home / root
-    found = _minari_dirs(root)
-    if found is None:
-        raise DemonstrationsError(f"{root} is not a Minari dataset (no data/metadata.json)")
-    data_dir, meta = found
-    try:
-        obs_space, act_space = (
-            dict(json.loads(meta.get(k, "{}"))) for k in ("observation_space", "action_space")
-        )
-    except (TypeError, ValueError):
-        raise DemonstrationsError(f"{root}: unreadable spaces in metadata.json") from None
-    if {obs_space.get("type"), act_space.get("type")} & {"Dict", "Tuple"}:
-        raise DemonstrationsError(f"{root}: {_NO_DICT}")
-    fmt = meta["data_format"]
-    if fmt not in ("hdf5", "arrow", "parquet"):
-        raise DemonstrationsError(f"{root}: unknown Minari data_format {fmt!r}")
-    raw = _minari_hdf5(data_dir) if fmt == "hdf5" else _minari_arrow(data_dir, fmt)
-    if not raw:
-        raise DemonstrationsError(f"{root}: the Minari dataset holds no episodes")
-    episodes = []
-    for i, (obs, acts, rews, terms, truncs) in enumerate(raw):
-        end = bool(len(terms) and terms[-1])
-        cut = bool(len(truncs) and truncs[-1]) and not end
-        obs = _fit(obs, obs_space, f"{root} episode {i}: observations")
-        acts = _fit(acts, act_space, f"{root} episode {i}: actions")
-        episodes.append(Episode(obs, acts, rews.astype(np.float64), end, cut))
-    try:
-        env_id = json.loads(meta["env_spec"])["id"] if "env_spec" in meta else None
-    except (ValueError, KeyError, TypeError):
-        env_id = None
-    info = {"source": "minari", "dataset_id": meta.get("dataset_id"), "env_id": env_id}
-    return Demonstrations(episodes, info)
-
-
-def _minari_hdf5(data_dir: Path) -> list[tuple[np.ndarray, ...]]:
-    h5py = _optional("h5py", "Minari HDF5 datasets")
-    file = data_dir / "main_data.hdf5"
-    if not file.is_file():
-        raise DemonstrationsError(f"Minari HDF5 file {file} does not exist")
-    out = []
-    with h5py.File(file, "r") as f:
-        names = [k for k in f if k.startswith("episode_") and k[8:].isdigit()]
-        for name in sorted(names, key=lambda k: int(k[8:])):
-            group = f[name]
-            if any(k not in group for k in _MINARI_KEYS):
-                raise DemonstrationsError(f"{file}: {name} lacks one of {_MINARI_KEYS}")
-            if any(isinstance(group[k], h5py.Group) for k in _MINARI_KEYS[:2]):
-                raise DemonstrationsError(f"{file}: {name}: {_NO_DICT}")
-            out.append(tuple(np.asarray(group[k][()]) for k in _MINARI_KEYS))
-    return out
-
-
-def _minari_arrow(data_dir: Path, fmt: str) -> list[tuple[np.ndarray, ...]]:
-    pa = _optional("pyarrow", "Minari arrow/parquet datasets")
-    pq = _optional("pyarrow.parquet", "Minari parquet datasets")
-    out = []
-    ep_dirs = [d for d in data_dir.iterdir() if d.is_dir() and d.name.isdigit()]
-    for ep_dir in sorted(ep_dirs, key=lambda d: int(d.name)):
-        parts = sorted(ep_dir.glob(f"*.{fmt}"))
-        read = pq.read_table if fmt == "parquet" else lambda p: pa.ipc.open_file(p).read_all()
-        table = pa.concat_tables([read(p) for p in parts]) if parts else None
-        if table is None or any(k not in table.column_names for k in _MINARI_KEYS):
-            raise DemonstrationsError(f"{ep_dir}: no .{fmt} file with columns {_MINARI_KEYS}")
-        arrays = [_arrow_to_numpy(table[k].combine_chunks(), f"{ep_dir} {k}") for k in _MINARI_KEYS]
-        out.append((arrays[0], *(a[:-1] for a in arrays[1:])))  # drop the padding row
-    return out
 
 
 def load_demonstrations(path: PathLike) -> Demonstrations:
@@ -360,7 +231,7 @@ def load_demonstrations(path: PathLike) -> Demonstrations:
     if path.is_dir():
         if (path / "state.json").is_file() or (path / "dataset_info.json").is_file():
             return _load_imitation_hf(path)
-        if _minari_dirs(path) is not None:
+        if minari_dirs(path) is not None:
             return load_minari(path)
         raise DemonstrationsError(f"folder {path} is in no recognised format: {formats}")
     raise DemonstrationsError(f"{path} does not exist; recognised formats: {formats}")
