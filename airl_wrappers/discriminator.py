@@ -136,6 +136,26 @@ class DiscriminatorTrainer:
         f = net.f(batch.obs, batch.acts, batch.next_obs, batch.terminated)
         return airl_logits(net.absorbing_rows(f, batch.absorbing), batch.log_pi)
 
+    def autograd_loss(self, expert: Batch, policy: Batch, penalty: Batch | None) -> torch.Tensor:
+        """The loss `step` descends, as one autograd graph (the penalty over the rows
+        ``penalty`` by a double backward): the reference its closed form is tested and timed
+        against."""
+        n = len(expert.obs)
+        logits = self.logits(Batch.cat(expert, policy))
+        loss = discriminator_loss(logits[:n], logits[n:])
+        if penalty is None:
+            return loss
+        inputs = [
+            t.detach().requires_grad_(True) for t in (penalty.obs, penalty.acts, penalty.next_obs)
+        ]
+        obs, acts, next_obs = inputs
+        out = self.logits(
+            Batch(obs, acts, next_obs, penalty.terminated, penalty.log_pi, penalty.absorbing)
+        )
+        grads = torch.autograd.grad(out.sum(), inputs, create_graph=True, allow_unused=True)
+        norms = torch.stack([g.pow(2).sum(-1) for g in grads if g is not None]).sum(0)
+        return loss + self.grad_penalty * norms.mean()
+
     def step(self, expert: Batch, policy: Batch) -> dict[str, float]:
         """One gradient step; returns the loss and each class's accuracy before the step."""
         # One pass over both classes (and the penalty's interpolated rows): the networks are

@@ -18,7 +18,6 @@ import torch
 from airl_wrappers.discriminator import (
     Batch,
     DiscriminatorTrainer,
-    discriminator_loss,
     interpolate,
 )
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
@@ -33,21 +32,8 @@ def random_batch(rows: int, obs_dim: int, seed: int) -> Batch:
 
 def autograd_step(trainer: DiscriminatorTrainer, expert: Batch, policy: Batch) -> None:
     """`DiscriminatorTrainer.step`'s update by autograd: the reference for its speed."""
-    n = len(expert.obs)
-    logits = trainer.logits(Batch.cat(expert, policy))
-    loss = discriminator_loss(logits[:n], logits[n:])
-    if trainer.grad_penalty > 0:
-        mixed = interpolate(expert, policy, trainer.generator)
-        obs, acts, next_obs = (
-            t.requires_grad_(True) for t in (mixed.obs, mixed.acts, mixed.next_obs)
-        )
-        inputs = [obs, acts, next_obs]
-        out = trainer.logits(
-            Batch(obs, acts, next_obs, mixed.terminated, mixed.log_pi, mixed.absorbing)
-        )
-        grads = torch.autograd.grad(out.sum(), inputs, create_graph=True, allow_unused=True)
-        norms = sum(g.pow(2).sum(-1) for g in grads if g is not None)
-        loss = loss + trainer.grad_penalty * norms.mean()  # type: ignore[union-attr]
+    mixed = interpolate(expert, policy, trainer.generator) if trainer.grad_penalty > 0 else None
+    loss = trainer.autograd_loss(expert, policy, mixed)
     trainer.optimizer.zero_grad(set_to_none=True)
     loss.backward()
     trainer.optimizer.step()

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from airl_wrappers import logit_backprop as lb
-from airl_wrappers.discriminator import Batch, DiscriminatorTrainer, discriminator_loss, interpolate
+from airl_wrappers.discriminator import Batch, DiscriminatorTrainer, interpolate
 from airl_wrappers.reward_net import RewardNetConfig, make_net, mlp
 
 
@@ -80,19 +80,8 @@ def test_the_absorbing_logits_gradient_accumulates_too() -> None:
 def reference_gradients(
     trainer: DiscriminatorTrainer, expert: Batch, policy: Batch, penalty: Batch | None
 ) -> list[torch.Tensor]:
-    """The gradients of `DiscriminatorTrainer.step`'s loss (and its penalty over the rows
-    ``penalty``) by autograd, the penalty's by a double backward."""
-    n = len(expert.obs)
-    logits = trainer.logits(Batch.cat(expert, policy))
-    total = discriminator_loss(logits[:n], logits[n:])
-    if penalty is not None:
-        inputs = [
-            t.detach().requires_grad_(True) for t in (penalty.obs, penalty.acts, penalty.next_obs)
-        ]
-        out = trainer.logits(Batch(*inputs, penalty.terminated, penalty.log_pi, penalty.absorbing))
-        grads = torch.autograd.grad(out.sum(), inputs, create_graph=True, allow_unused=True)
-        norms = sum(g.pow(2).sum(-1) for g in grads if g is not None)
-        total = total + trainer.grad_penalty * norms.mean()  # type: ignore[union-attr]
+    """The gradients of `DiscriminatorTrainer.step`'s loss by autograd."""
+    total = trainer.autograd_loss(expert, policy, penalty)
     params = list(trainer.reward_net.parameters())
     return [
         g if g is not None else torch.zeros_like(p)
