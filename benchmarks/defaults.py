@@ -35,6 +35,7 @@ from benchmarks.common import (
     train_phase,
     true_return,
 )
+from benchmarks.entropy_bonus import EntropyBonus
 from benchmarks.grid import Grid, report, summarize
 
 
@@ -74,6 +75,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--reopt-steps", type=positive_int, help="re-optimisation steps (--steps)")
     parser.add_argument(
+        "--reopt-entropy-weight",
+        type=float,
+        help="re-optimise g − α·log π (the clipped log π; benchmarks.entropy_bonus), on-policy only",
+    )
+    parser.add_argument(
         "--irl-learner-kwargs",
         type=json.loads,
         help="JSON: the learner's settings to change in the AIRL phase only",
@@ -85,6 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.algo == "ppo" and args.env not in ZOO_PPO:
         parser.error(f"--algo ppo has tuned settings for {', '.join(ZOO_PPO)} only")
     args.reopt_algo = args.reopt_algo or args.algo
+    if args.reopt_entropy_weight and args.reopt_algo == "sac":
+        parser.error("--reopt-entropy-weight is for on-policy learners; SAC has its own entropy")
     demos, ref = demos_path(args.env), manifest()[args.env]
     torch.set_num_threads(args.threads)
     # Flags given override a package default (and are part of the settings); none is the point.
@@ -100,6 +108,8 @@ def main(argv: list[str] | None = None) -> int:
     settings |= {"algo": args.algo} if args.algo != "trpo" else {}
     settings |= {"reopt_algo": args.reopt_algo} if args.reopt_algo != args.algo else {}
     settings |= {"reopt_steps": args.reopt_steps} if args.reopt_steps else {}
+    alpha = args.reopt_entropy_weight
+    settings |= {"reopt_entropy_weight": alpha} if alpha else {}
     irl_kwargs = args.irl_learner_kwargs or {}
     settings |= {"irl_learner_kwargs": irl_kwargs} if irl_kwargs else {}
     name = f"defaults_{args.env.replace('/', '__')}"
@@ -110,6 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     tag += f"_{args.algo}" if args.algo != "trpo" else ""
     tag += f"_reopt-{args.reopt_algo}" if args.reopt_algo != args.algo else ""
     tag += f"_reopt-steps{args.reopt_steps}" if args.reopt_steps else ""
+    tag += f"_reopt-entropy{alpha}" if alpha else ""
     tag += "".join(f"_irl-{k}{v}" for k, v in irl_kwargs.items())
     grid = Grid(args.workdir, name, settings, name + tag)
     n_envs, learner = ZOO_PPO[args.env] if args.algo == "ppo" else (1, {})
@@ -146,6 +157,7 @@ def main(argv: list[str] | None = None) -> int:
             algo=args.reopt_algo,
             reward=reward,
             shaped=args.reopt_shaped,
+            callbacks=[EntropyBonus(alpha)] if alpha else [],
             **(common if same else common | {"n_envs": 1}),
         )
         reopt = train_phase(root / "reopt", phase, seed + 1)  # a fresh policy, another seed

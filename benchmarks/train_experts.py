@@ -35,6 +35,7 @@ import airl_wrappers.envs  # noqa: F401  (registers our envs)
 from airl_wrappers import collect_demonstrations
 from airl_wrappers._io import atomic_write_bytes
 from airl_wrappers.data import DEMOS_DIR, MANIFEST, demo_file_name
+from benchmarks.entropy_bonus import EntropyBonus
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "trpo": TRPO}
 
@@ -47,6 +48,9 @@ class ExpertConfig:
     hyperparams: dict[str, Any] = field(default_factory=dict)
     n_episodes: int = 50
     normalize: bool = False  # VecNormalize observations (and rewards) while training
+    # −α·log π added to the env's reward (benchmarks.entropy_bonus); rewards then stay
+    # unnormalised so that α is on the env's own scale, as in the authors' experts.
+    entropy_weight: float = 0.0
 
 
 class NormalizedPolicy:
@@ -110,10 +114,18 @@ EXPERTS: dict[str, ExpertConfig] = {
     "airl_wrappers/AntGymnasium-v0": ExpertConfig(
         "ppo", 600_000, 1, MUJOCO_PPO, 25, normalize=True
     ),
-    # The authors' ant (gear 30, 111 observations): no demonstrations shipped yet. The other
-    # MuJoCo experts' PPO until issue 14 picks one (the authors' was TRPO with entropy weight
-    # 0.1, 1500 iterations of 20000 steps: inverse_rl's scripts/ant_data_collect.py).
-    "airl_wrappers/Ant-v0": ExpertConfig("ppo", 1_000_000, 1, MUJOCO_PPO, 25, normalize=True),
+    # The authors' ant (gear 30, 111 observations). Their experts were TRPO with entropy
+    # weight 0.1, 1500 iterations of 20000 steps (inverse_rl's scripts/ant_data_collect.py);
+    # here rl-zoo3's TRPO for Hopper/Ant with the same entropy weight, at a sixth of the steps.
+    "airl_wrappers/Ant-v0": ExpertConfig(
+        "trpo",
+        5_000_000,
+        2,
+        {"n_steps": 1024, "batch_size": 128, "gamma": 0.99, "gae_lambda": 0.95},
+        n_episodes=100,
+        normalize=True,
+        entropy_weight=0.1,
+    ),
     # Swimmer needs a discount close to 1 (rl-zoo3 uses 0.9999).
     "Swimmer-v5": ExpertConfig(
         "trpo", 500_000, 2, {"gamma": 0.9999, "n_steps": 1024}, normalize=False
@@ -157,9 +169,12 @@ def train(env_id: str, cfg: ExpertConfig, seed: int, workdir: Path, chunks: int)
     """Train (or resume) an expert; the checkpoint is the model zip (+ normalisation stats)."""
     ckpt = workdir / f"{demo_file_name(env_id)[:-4]}-seed{seed}"
     stats = ckpt.with_suffix(".stats.npz")
-    env: Any = make_vec_env(env_id, n_envs=cfg.n_envs, seed=seed)
+    # Monitor files beside the checkpoint: the training curve (a resumed run starts new ones).
+    monitor = f"{ckpt}.monitor"
+    env: Any = make_vec_env(env_id, n_envs=cfg.n_envs, seed=seed, monitor_dir=monitor)
     if cfg.normalize:
-        env = VecNormalize(env, gamma=cfg.hyperparams.get("gamma", 0.99))
+        norm_reward = cfg.entropy_weight == 0
+        env = VecNormalize(env, norm_reward=norm_reward, gamma=cfg.hyperparams.get("gamma", 0.99))
         if stats.is_file():
             load_stats(env, stats)
     algo = ALGOS[cfg.algo]
@@ -169,10 +184,11 @@ def train(env_id: str, cfg: ExpertConfig, seed: int, workdir: Path, chunks: int)
     else:
         model = algo("MlpPolicy", env, seed=seed, **cfg.hyperparams)
     chunk = cfg.steps // chunks
+    bonus = EntropyBonus(cfg.entropy_weight) if cfg.entropy_weight else None
     with tqdm(total=cfg.steps, initial=model.num_timesteps, desc=f"expert {env_id}") as bar:
         while model.num_timesteps < cfg.steps:
             before = model.num_timesteps
-            model.learn(min(chunk, cfg.steps - before), reset_num_timesteps=False)
+            model.learn(min(chunk, cfg.steps - before), bonus, reset_num_timesteps=False)
             tmp = ckpt.with_name(ckpt.name + ".tmp.zip")
             model.save(tmp)
             if cfg.normalize:
@@ -264,6 +280,7 @@ def main(argv: list[str] | None = None) -> None:
         "expert_steps": cfg.steps,
         "expert_hyperparams": json.loads(json.dumps(cfg.hyperparams, default=str)),
         "normalize": cfg.normalize,
+        "entropy_weight": cfg.entropy_weight,
         "stochastic_actions": args.stochastic,
         "n_envs": cfg.n_envs,
         "seed": args.seed,
