@@ -77,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--reopt-entropy-weight",
         type=float,
-        help="re-optimise g − α·log π (the clipped log π; benchmarks.entropy_bonus), on-policy only",
+        help="re-optimise g − α·log π (clipped log π; benchmarks.entropy_bonus); on-policy only",
     )
     parser.add_argument(
         "--irl-learner-kwargs",

@@ -14,6 +14,9 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+from stable_baselines3.common.policies import ActorCriticPolicy
+from torch.distributions import Normal
 
 from airl_wrappers.policy_density import clipped_gaussian_log_prob
 
@@ -39,14 +42,19 @@ class EntropyBonus(BaseCallback):
         obs = torch.as_tensor(buffer.observations.reshape(-1, *buffer.obs_shape))
         acts = torch.as_tensor(buffer.actions.reshape(-1, buffer.action_dim))
         low, high = (torch.as_tensor(b, dtype=torch.float32) for b in (space.low, space.high))
+        policy = self.model.policy
+        assert isinstance(policy, ActorCriticPolicy), "EntropyBonus needs an actor-critic policy"
         with torch.no_grad():
-            normal = self.model.policy.get_distribution(obs.to(self.model.device)).distribution
+            normal = policy.get_distribution(obs.to(self.model.device)).distribution
+            assert isinstance(normal, Normal), "EntropyBonus needs a diagonal Gaussian policy"
             log_pi = clipped_gaussian_log_prob(
                 normal.mean.cpu(), normal.stddev.cpu(), torch.clamp(acts, low, high), low, high
             )
         return -self.alpha * log_pi.numpy().reshape(buffer.rewards.shape)
 
     def _on_rollout_end(self) -> None:
+        if not isinstance(self.model, OnPolicyAlgorithm):
+            raise TypeError("EntropyBonus is for on-policy learners (TRPO, PPO, A2C)")
         buffer = self.model.rollout_buffer
         bonus = self.bonus(buffer)
         buffer.rewards += bonus

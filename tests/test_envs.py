@@ -26,7 +26,8 @@ GYM_ANT = "airl_wrappers/AntGymnasium-v0"
 GYM_DISABLED_ANT = "airl_wrappers/DisabledAntGymnasium-v0"
 MAZE_VALIDATION = "airl_wrappers/PointMazeValidation-v0"
 MAZE_MIDDLE = "airl_wrappers/PointMazeValidationMiddle-v0"
-ANTS = (ANT, DISABLED_ANT, GYM_ANT, GYM_DISABLED_ANT)
+VALIDATION_ANT = "airl_wrappers/ValidationAnt-v0"
+ANTS = (ANT, DISABLED_ANT, VALIDATION_ANT, GYM_ANT, GYM_DISABLED_ANT)
 ALL_IDS = (MAZE_TRAIN, MAZE_TEST, MAZE_VALIDATION, MAZE_MIDDLE, *ANTS)
 
 # Waypoints through the gap at the left end (x ~ 0.05) or the right end (x ~ 0.5, or 0.56 at
@@ -393,6 +394,30 @@ def test_authors_ant_friction_eyes_and_physics(env_id: str) -> None:
 def test_authors_ant_xml_rejects_unexpected_models() -> None:
     with pytest.raises(ValueError, match="torso"):
         ant.authors_ant_xml("<mujoco><worldbody/></mujoco>")
+    with pytest.raises(ValueError, match="crippled must be one of"):
+        ant.authors_ant_xml("<mujoco/>", disabled=True, crippled="middle")
+    with pytest.raises(ValueError, match="crippled='back'"):
+        ant.authors_ant_xml("<mujoco/>", True, authors_motor_order=True, crippled="front_left")
+
+
+def test_validation_ant_cripples_one_plus_y_leg_only() -> None:
+    """A third body for choosing settings: front_left_leg (+x, +y) shortened and at gear 1, as
+    the disabled ant's two -y legs are; every other leg, gear and the physics as the ant's."""
+    healthy, validation = (gym.make(i).unwrapped.model for i in (ANT, VALIDATION_ANT))  # type: ignore[attr-defined]
+    weak = {"hip_1", "ankle_1"}
+    assert motor_gears(validation) == {j: 1.0 if j in weak else 30.0 for j in JOINTS}
+    assert motor_joints(validation) == list(JOINTS)
+    full, short = (0.2, 0.4, 0.2, 0.08), (0.1, 0.2, 0.1, 0.08)
+    for hip in ("hip_1", "hip_2", "hip_3", "hip_4"):
+        assert leg_geometry(validation, hip) == pytest.approx(short if hip == "hip_1" else full)
+    np.testing.assert_allclose(
+        validation.body_pos[validation.joint("hip_1").bodyid[0]], [0.2, 0.2, 0]
+    )
+    np.testing.assert_array_equal(validation.geom_friction[:, 0], 1.5)
+    assert (validation.nbody, validation.nq, validation.nv) == (14, 15, 14)
+    env = gym.make(VALIDATION_ANT)
+    assert env.spec is not None and env.spec.max_episode_steps == ant.HORIZON
+    assert env.observation_space.shape == (111,)
 
 
 # --- the earlier pair (AntGymnasium-v0, DisabledAntGymnasium-v0): Gymnasium's Ant-v5 ----------

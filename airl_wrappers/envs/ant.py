@@ -53,6 +53,14 @@ RESET_NOISE_SCALE = 0.1
 # which is why the paper calls them the front legs; forward (the reward's +x) is neither.
 DISABLED_LEGS = ("back_leg", "right_back_leg")
 DISABLED_JOINTS = ("hip_3", "ankle_3", "hip_4", "ankle_4")
+# A third body for choosing settings (issue 14), never the disabled ant: one leg on the other
+# (+y) side, Gymnasium's front_left_leg at (+x, +y), crippled the same way (length and gear).
+VALIDATION_LEGS = ("front_left_leg",)
+VALIDATION_JOINTS = ("hip_1", "ankle_1")
+CRIPPLED: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "back": (DISABLED_LEGS, DISABLED_JOINTS),
+    "front_left": (VALIDATION_LEGS, VALIDATION_JOINTS),
+}
 # angry_ant_crippled (154-155): thigh_length = 0.1 (was 0.2), ankle_length = 0.2 (was 0.4), per
 # axis of the capsules' diagonal fromto; the ankle body moves to the thigh's new end (165, 177).
 THIGH_LENGTH, ANKLE_LENGTH = 0.2, 0.4
@@ -121,12 +129,23 @@ def shorten_legs(root: ET.Element, legs: tuple[str, ...], thigh: float, ankle: f
         ankle_body.set("pos", scale_values(ankle_body.attrib.get("pos", "0 0 0"), thigh))
 
 
-def authors_ant_xml(source: str, disabled: bool = False, authors_motor_order: bool = False) -> str:
+def authors_ant_xml(
+    source: str,
+    disabled: bool = False,
+    authors_motor_order: bool = False,
+    crippled: str = "back",
+) -> str:
     """Edit Gymnasium's ``ant.xml`` into the authors' ``ant_env(gear=30)`` or, with ``disabled``,
     ``angry_ant_crippled(gear=30)``: gear, friction and eyes as above; on the disabled ant the
-    legs in ``DISABLED_LEGS`` shortened to ``DISABLED_*_LENGTH`` and their motors at gear 1.
+    legs of ``CRIPPLED[crippled]`` (``"back"``: ``DISABLED_LEGS``, the authors'; ``"front_left"``:
+    the validation ant's) shortened to ``DISABLED_*_LENGTH`` and their motors at gear 1.
     ``authors_motor_order`` also reorders the disabled ant's motors as the authors' were.
     Raises ``ValueError`` if the source does not have the expected structure."""
+    if crippled not in CRIPPLED:
+        raise ValueError(f"crippled must be one of {sorted(CRIPPLED)}, got {crippled!r}")
+    if authors_motor_order and crippled != "back":
+        raise ValueError("authors_motor_order is the authors' disabled ant's: crippled='back'")
+    legs, joints = CRIPPLED[crippled]
     root = ET.fromstring(source)
     default_geom = root.find("default/geom")
     torso = root.find(".//body[@name='torso']")
@@ -143,8 +162,8 @@ def authors_ant_xml(source: str, disabled: bool = False, authors_motor_order: bo
         motor.set("gear", f"{GEAR:g}")
     if disabled:
         thigh, ankle = DISABLED_THIGH_LENGTH / THIGH_LENGTH, DISABLED_ANKLE_LENGTH / ANKLE_LENGTH
-        shorten_legs(root, DISABLED_LEGS, thigh, ankle)
-        for joint in DISABLED_JOINTS:
+        shorten_legs(root, legs, thigh, ankle)
+        for joint in joints:
             motors[joint].set("gear", f"{DISABLED_GEAR:g}")
         if authors_motor_order:
             actuator = root.find("actuator")
@@ -152,7 +171,7 @@ def authors_ant_xml(source: str, disabled: bool = False, authors_motor_order: bo
             for motor in list(actuator):
                 actuator.remove(motor)
             actuator.extend(motors[joint] for joint in AUTHORS_DISABLED_MOTOR_ORDER)
-        root.set("model", "disabled_ant")
+        root.set("model", "disabled_ant" if crippled == "back" else f"{crippled}_crippled_ant")
     return ET.tostring(root, encoding="unicode")
 
 
@@ -165,17 +184,27 @@ class AuthorsAntEnv(AntEnv):
     Observation: ``qpos[2:]``, ``qvel`` and the clipped ``cfrc_ext`` of all 14 bodies, the
     world body's always-zero row included as in the source: 13 + 14 + 84 = 111 numbers.
     ``authors_motor_order=True`` gives the disabled ant the authors' motor order (see
-    ``AUTHORS_DISABLED_MOTOR_ORDER``). Any ``Ant-v5`` keyword overrides ``PAPER_SETTINGS``.
+    ``AUTHORS_DISABLED_MOTOR_ORDER``). ``crippled`` picks the disabled legs (``CRIPPLED``).
+    Any ``Ant-v5`` keyword overrides ``PAPER_SETTINGS``.
     """
 
     def __init__(
-        self, disabled: bool = False, authors_motor_order: bool = False, **kwargs: Any
+        self,
+        disabled: bool = False,
+        authors_motor_order: bool = False,
+        crippled: str = "back",
+        **kwargs: Any,
     ) -> None:
         self.disabled, self.authors_motor_order = disabled, authors_motor_order
+        self.crippled = crippled
         super().__init__(**{**PAPER_SETTINGS, **kwargs})
         # AntEnv records its own positional arguments for pickling; record ours instead.
         utils.EzPickle.__init__(
-            self, disabled=disabled, authors_motor_order=authors_motor_order, **kwargs
+            self,
+            disabled=disabled,
+            authors_motor_order=authors_motor_order,
+            crippled=crippled,
+            **kwargs,
         )
         sizes = {
             "skipped_qpos": 2 * self._exclude_current_positions_from_observation,
@@ -190,7 +219,7 @@ class AuthorsAntEnv(AntEnv):
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         source = Path(self.fullpath).read_text(encoding="utf-8")
         model = mujoco.MjModel.from_xml_string(
-            authors_ant_xml(source, self.disabled, self.authors_motor_order)
+            authors_ant_xml(source, self.disabled, self.authors_motor_order, self.crippled)
         )
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)

@@ -105,3 +105,5 @@ if __name__ == "__main__":
                    "airl_wrappers/Ant-v0 (training; the authors' ant, eyes on the -y side)")
         render_ant("airl_wrappers/DisabledAnt-v0", "disabled_ant.png",
                    "airl_wrappers/DisabledAnt-v0 (test): red legs shrunk, gear 30 -> 1")
+        render_ant("airl_wrappers/ValidationAnt-v0", "validation_ant.png",
+                   "airl_wrappers/ValidationAnt-v0 (selection): one +y leg shrunk, gear 30 -> 1")
