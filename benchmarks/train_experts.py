@@ -32,7 +32,7 @@ from torch import nn
 from tqdm.auto import tqdm
 
 import airl_wrappers.envs  # noqa: F401  (registers our envs)
-from airl_wrappers import collect_demonstrations
+from airl_wrappers import Demonstrations, collect_demonstrations
 from airl_wrappers._io import atomic_write_bytes
 from airl_wrappers.data import DEMOS_DIR, MANIFEST, demo_file_name
 from benchmarks.entropy_bonus import EntropyBonus
@@ -51,6 +51,9 @@ class ExpertConfig:
     # −α·log π added to the env's reward (benchmarks.entropy_bonus); rewards then stay
     # unnormalised so that α is on the env's own scale, as in the authors' experts.
     entropy_weight: float = 0.0
+    # Store observations in float32: the authors' ant's 111 numbers a step in float64 would
+    # take the shipped demonstrations past their 30 MB budget.
+    float32_obs: bool = False
 
 
 class NormalizedPolicy:
@@ -125,6 +128,7 @@ EXPERTS: dict[str, ExpertConfig] = {
         n_episodes=100,
         normalize=True,
         entropy_weight=0.1,
+        float32_obs=True,
     ),
     # Swimmer needs a discount close to 1 (rl-zoo3 uses 0.9999).
     "Swimmer-v5": ExpertConfig(
@@ -267,6 +271,9 @@ def main(argv: list[str] | None = None) -> None:
         seed=args.seed + 1000,
         progress_bar=True,
     )
+    if cfg.float32_obs:
+        episodes = [replace(ep, obs=ep.obs.astype(np.float32)) for ep in demos.episodes]
+        demos = Demonstrations(episodes, demos.metadata)
     demos.metadata.update({"expert_algo": cfg.algo, "expert_steps": cfg.steps})
     demos.metadata["stochastic_actions"] = args.stochastic
     path = demos.save(args.out / demo_file_name(args.env))
@@ -281,6 +288,7 @@ def main(argv: list[str] | None = None) -> None:
         "expert_hyperparams": json.loads(json.dumps(cfg.hyperparams, default=str)),
         "normalize": cfg.normalize,
         "entropy_weight": cfg.entropy_weight,
+        "obs_dtype": "float32" if cfg.float32_obs else "as the env's",
         "stochastic_actions": args.stochastic,
         "n_envs": cfg.n_envs,
         "seed": args.seed,

@@ -124,6 +124,11 @@ def test_train_experts_takes_the_authors_ant(tmp_path: Path) -> None:
     env = gym.make("airl_wrappers/Ant-v0")
     demos.validate(env.observation_space, env.action_space)
     assert demos.n_transitions == 500 and env.observation_space.shape == (111,)
+    # float32 observations keep 100 episodes of 111 numbers within the shipped-size budget.
+    assert demos.episodes[0].obs.dtype == np.float32
+    entry = json.loads((tmp_path / "out" / "manifest.json").read_text())["airl_wrappers/Ant-v0"]
+    assert entry["obs_dtype"] == "float32" and entry["entropy_weight"] == 0.1
+    assert entry["expert_algo"] == "trpo"
 
 
 class Interrupted(Exception):
