@@ -50,6 +50,7 @@ from benchmarks.common import (
     true_return,
     write_json,
 )
+from benchmarks.entropy_bonus import EntropyBonus
 from benchmarks.grid import Grid
 from benchmarks.maze_metrics import reward_metrics
 from benchmarks.transfer import TASKS
@@ -125,6 +126,9 @@ SETTINGS: dict[str, dict[str, Any]] = {
     # Session 10's D1: the defaults with a quarter of the discriminator budget (1 sample per
     # env step: 8 x 256 a rollout), for the overhead target.
     "alpha0.1-ratio1": PACKAGE_DEFAULTS | {"disc_updates": None, "disc_sample_ratio": 1.0},
+    # Session 15's E8: the defaults' final rewards, re-optimised by TRPO on g − 0.1·log π.
+    "alpha0.1-reopt-entropy": {"snapshot_of": "chosen-g-bounds-alpha0.1", "round": None}
+    | {"reopt_entropy_weight": 0.1},
 }
 
 
@@ -166,6 +170,8 @@ def make_methods(args: argparse.Namespace, workdir: Path) -> dict[str, Any]:
                 shaped = setting.get("reopt_shaped", False)
                 steps = setting.get("reopt_steps", args.reopt_steps)
                 phase = Phase(env_id, steps, reward=reward, shaped=shaped, **common)
+                if "reopt_entropy_weight" in setting:
+                    phase.callbacks = [EntropyBonus(setting["reopt_entropy_weight"])]
                 if setting.get("reopt_algo", "trpo") != "trpo":  # that learner's own defaults
                     phase = replace(phase, algo=setting["reopt_algo"], n_envs=1, trpo={})
                 trained = train_phase(root / f"reopt-{maze}", phase, seed + 1)
