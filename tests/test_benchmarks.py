@@ -507,7 +507,7 @@ def test_discriminator_flags_reach_the_runs(
 def test_terminating_smoke_learns_r_abs_only_with_absorbing_states(
     tmp_path: Path, capsys: Any
 ) -> None:
-    argv = ["--env", "CartPole-v1", "--steps", "1024"]
+    argv = ["--env", "CartPole-v1", "--steps", "1024", "--snapshot-every", "2"]
     first, second = run_twice(terminating.main, argv, tmp_path, capsys)
     methods = set(terminating.METHODS)
     summary = check_outputs(
@@ -520,6 +520,9 @@ def test_terminating_smoke_learns_r_abs_only_with_absorbing_states(
     work = tmp_path / "work"
     with_abs = load_reward(work / "absorbing" / "seed0" / "reward.airl")
     without = load_reward(work / "no_absorbing" / "seed0" / "reward.airl")
+    # 1024 steps are 4 rounds of 8 envs x 32 steps: snapshots after rounds 2 and 4 only
+    snapshots = sorted(p.name for p in (work / "absorbing" / "seed0").glob("reward-round*"))
+    assert snapshots == ["reward-round00002.airl", "reward-round00004.airl"]
     # a random CartPole policy falls within 1024 steps and the expert never does: ending is
     # policy-like, so r_abs falls below 0; without absorbing states there is none
     assert with_abs.absorbing_value < 0 and without.absorbing_value == 0.0
