@@ -16,7 +16,7 @@ import torch
 from airl_wrappers import load_reward
 from airl_wrappers.reward_file import save_reward_file
 from benchmarks.common import Phase, train_phase, true_return
-from benchmarks.train_experts import EXPERTS
+from benchmarks.expert_configs import EXPERTS
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -42,8 +42,8 @@ from benchmarks.common import (
     train_phase,
     true_return,
 )
+from benchmarks.expert_configs import EXPERTS
 from benchmarks.grid import Grid, report, summarize
-from benchmarks.train_experts import EXPERTS
 
 METHODS: dict[str, dict[str, Any]] = {"absorbing": {}, "no_absorbing": {"absorbing": False}}
 

@@ -15,7 +15,7 @@ import io
 import json
 import os
 import platform
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from importlib.metadata import version
 from pathlib import Path
 from typing import Any
@@ -28,7 +28,6 @@ from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecNormalize
-from torch import nn
 from tqdm.auto import tqdm
 
 import airl_wrappers.envs  # noqa: F401  (registers our envs)
@@ -36,24 +35,9 @@ from airl_wrappers import Demonstrations, collect_demonstrations
 from airl_wrappers._io import atomic_write_bytes
 from airl_wrappers.data import DEMOS_DIR, MANIFEST, demo_file_name
 from benchmarks.entropy_bonus import EntropyBonus
+from benchmarks.expert_configs import EXPERTS, ExpertConfig
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "trpo": TRPO}
-
-
-@dataclass
-class ExpertConfig:
-    algo: str
-    steps: int
-    n_envs: int
-    hyperparams: dict[str, Any] = field(default_factory=dict)
-    n_episodes: int = 50
-    normalize: bool = False  # VecNormalize observations (and rewards) while training
-    # −α·log π added to the env's reward (benchmarks.entropy_bonus); rewards then stay
-    # unnormalised so that α is on the env's own scale, as in the authors' experts.
-    entropy_weight: float = 0.0
-    # Store observations in float32: the authors' ant's 111 numbers a step in float64 would
-    # take the shipped demonstrations past their 30 MB budget.
-    float32_obs: bool = False
 
 
 class NormalizedPolicy:
@@ -85,88 +69,6 @@ def load_stats(vec_normalize: VecNormalize, path: Path) -> None:
         for name in ("obs_rms", "ret_rms"):
             rms = getattr(vec_normalize, name)
             rms.mean, rms.var, rms.count = (data[f"{name}_{k}"] for k in ("mean", "var", "count"))
-
-
-# rl-zoo3's tuned PPO settings for MuJoCo locomotion (HalfCheetah), reused for the ants.
-MUJOCO_PPO: dict[str, Any] = {
-    "batch_size": 64,
-    "n_steps": 512,
-    "gamma": 0.98,
-    "learning_rate": 2.0633e-05,
-    "ent_coef": 0.000401762,
-    "clip_range": 0.1,
-    "n_epochs": 20,
-    "gae_lambda": 0.92,
-    "max_grad_norm": 0.8,
-    "vf_coef": 0.58096,
-    "policy_kwargs": {
-        "log_std_init": -2,
-        "ortho_init": False,
-        "activation_fn": nn.ReLU,
-        "net_arch": {"pi": [256, 256], "vf": [256, 256]},
-    },
-}
-
-EXPERTS: dict[str, ExpertConfig] = {
-    # rl-zoo3's SAC settings: near-optimal swing-ups from every start in 20k steps.
-    "Pendulum-v1": ExpertConfig("sac", 20_000, 1, {"learning_rate": 1e-3}),
-    # Fewer episodes where observations are wide: the shipped demos stay under 30 MB.
-    "HalfCheetah-v5": ExpertConfig("ppo", 1_000_000, 1, MUJOCO_PPO, 25, normalize=True),
-    "Ant-v5": ExpertConfig("ppo", 1_000_000, 1, MUJOCO_PPO, 10, normalize=True),
-    # The ant the shipped ant demonstrations came from (then called airl_wrappers/Ant-v0).
-    "airl_wrappers/AntGymnasium-v0": ExpertConfig(
-        "ppo", 600_000, 1, MUJOCO_PPO, 25, normalize=True
-    ),
-    # The authors' ant (gear 30, 111 observations). Their experts were TRPO with entropy
-    # weight 0.1, 1500 iterations of 20000 steps (inverse_rl's scripts/ant_data_collect.py);
-    # here rl-zoo3's TRPO for Hopper/Ant with the same entropy weight, at a sixth of the steps.
-    "airl_wrappers/Ant-v0": ExpertConfig(
-        "trpo",
-        5_000_000,
-        2,
-        {"n_steps": 1024, "batch_size": 128, "gamma": 0.99, "gae_lambda": 0.95},
-        n_episodes=100,
-        normalize=True,
-        entropy_weight=0.1,
-        float32_obs=True,
-    ),
-    # Swimmer needs a discount close to 1 (rl-zoo3 uses 0.9999).
-    "Swimmer-v5": ExpertConfig(
-        "trpo", 500_000, 2, {"gamma": 0.9999, "n_steps": 1024}, normalize=False
-    ),
-    "airl_wrappers/PointMazeTrain-v0": ExpertConfig("trpo", 300_000, 4, {"n_steps": 512}),
-    # Envs that terminate, for absorbing states (issue 13). rl-zoo3's tuned PPO for CartPole.
-    "CartPole-v1": ExpertConfig(
-        "ppo",
-        100_000,
-        8,
-        {
-            "n_steps": 32,
-            "batch_size": 256,
-            "gae_lambda": 0.8,
-            "gamma": 0.98,
-            "n_epochs": 20,
-            "learning_rate": 1e-3,
-        },
-    ),
-    # Acrobot terminates when the tip swings up: the expert ends early, the random policy not.
-    "Acrobot-v1": ExpertConfig(
-        "ppo",
-        300_000,
-        16,
-        {"n_steps": 256, "gae_lambda": 0.94, "gamma": 0.99, "n_epochs": 4},
-        normalize=True,
-    ),
-    # rl-zoo3's TRPO for Hopper; it falls (terminates) when unhealthy.
-    "Hopper-v5": ExpertConfig(
-        "trpo",
-        1_000_000,
-        2,
-        {"n_steps": 1024, "batch_size": 128, "gamma": 0.99, "gae_lambda": 0.95},
-        n_episodes=50,
-        normalize=True,
-    ),
-}
 
 
 def train(env_id: str, cfg: ExpertConfig, seed: int, workdir: Path, chunks: int) -> Any:
