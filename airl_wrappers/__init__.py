@@ -6,12 +6,8 @@ Learn a reward with `AIRLCallback`, save it, and train on it with
 
 from airl_wrappers.callback import AIRLCallback
 from airl_wrappers.callback_state import snapshot_path
-from airl_wrappers.demonstrations import (
-    Demonstrations,
-    Episode,
-    Transitions,
-    collect_demonstrations,
-)
+from airl_wrappers.collection import collect_demonstrations
+from airl_wrappers.demonstrations import Demonstrations, Episode, Transitions
 from airl_wrappers.errors import (
     AIRLError,
     DemonstrationsError,
