@@ -4,6 +4,7 @@
     python -m benchmarks.transfer --task ant --seeds 5 --steps 500000 --transfer-steps 500000
     python -m benchmarks.transfer --task ant-gymnasium --seeds 3   # the earlier, Ant-v5 pair
     python -m benchmarks.transfer --task pointmaze-validation --seeds 2 --disc-weight-decay 1e-3
+    python -m benchmarks.transfer --task ant-validation --seeds 1   # the validation ant
     python -m benchmarks.transfer --task pointmaze --seeds 5 --algo ppo   # PPO in every phase
 
 Methods, each scored by the TRUE return of its final policy on the test env (deterministic
@@ -125,6 +126,9 @@ TASKS: dict[str, Task] = {
 TASKS["pointmaze-validation"] = replace(
     TASKS["pointmaze"], test_id="airl_wrappers/PointMazeValidation-v0"
 )
+# The same for the ant: a third body (one +y leg crippled, docs/envs.md) for choosing settings,
+# such as the reward snapshot to transfer, without the disabled ant's score.
+TASKS["ant-validation"] = replace(TASKS["ant"], test_id="airl_wrappers/ValidationAnt-v0")
 # The ant pair that "ant" ran on before it became the authors' ant (docs/envs.md): the shipped
 # demonstrations and docs/results.md's disabled-ant rows (transfer_ant.*) are of this pair.
 TASKS["ant-gymnasium"] = replace(

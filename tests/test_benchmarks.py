@@ -105,6 +105,9 @@ def test_ant_tasks_are_the_authors_ant_and_the_earlier_gymnasium_pair(
     pair = ("airl_wrappers/AntGymnasium-v0", "airl_wrappers/DisabledAntGymnasium-v0")
     assert (earlier.train_id, earlier.test_id) == pair
     assert replace(earlier, train_id=ant.train_id, test_id=ant.test_id) == ant  # only the ids
+    # Settings are chosen on the validation ant, a third body: only the test env differs.
+    validation = transfer.TASKS["ant-validation"]
+    assert validation == replace(ant, test_id="airl_wrappers/ValidationAnt-v0")
     # The earlier pair still runs on the demonstrations shipped for it.
     phases = capture_phases(monkeypatch, transfer)
     args = transfer.build_parser().parse_args(["--task", "ant-gymnasium"])
