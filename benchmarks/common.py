@@ -112,6 +112,12 @@ def add_common_flags(parser: argparse.ArgumentParser) -> None:
     add("--absorbing-weight", choices=("episode", "horizon"), help="weight of absorbing rows")
     add("--absorbing-log-pi", choices=("zero", "mean"), help="log π of the absorbing action")
     add("--n-steps", type=positive_int, help="TRPO steps per env per update (batch / envs)")
+    add(
+        "--snapshot-every",
+        type=positive_int,
+        metavar="N",
+        help="also save the reward every N rounds (reward-roundNNNNN.airl beside reward.airl)",
+    )
     add("--eval-episodes", type=positive_int, default=20, help="episodes per final score")
     add("--checkpoints", type=positive_int, default=10, help="checkpoints per training phase")
     add("--out", type=Path, default=Path("docs/results"), help="summary, curves and figure")
@@ -156,6 +162,14 @@ def override_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         if getattr(args, name) is not None:
             overrides[name] = getattr(args, name)
     return overrides
+
+
+def snapshot_kwargs(args: argparse.Namespace, reward: Path) -> dict[str, Any]:
+    """AIRLCallback arguments that save ``reward``'s snapshots every ``--snapshot-every`` rounds.
+    Saving changes nothing a run computes, so they are no setting of a grid."""
+    if not args.snapshot_every:
+        return {}
+    return {"save_reward_every": args.snapshot_every, "save_reward_path": str(reward)}
 
 
 def package_defaults() -> dict[str, Any]:

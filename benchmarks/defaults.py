@@ -32,6 +32,7 @@ from benchmarks.common import (
     override_kwargs,
     package_defaults,
     positive_int,
+    snapshot_kwargs,
     train_phase,
     true_return,
 )
@@ -52,11 +53,6 @@ def main(argv: list[str] | None = None) -> int:
         "--reopt-shaped",
         action="store_true",
         help="re-optimise f = g + γ·h(s') − h(s) (LearnedRewardWrapper(shaped=True)), not g",
-    )
-    parser.add_argument(
-        "--snapshot-every",
-        type=positive_int,
-        help="also save the reward every N rounds (reward-roundNNNNN.airl beside reward.airl)",
     )
     parser.add_argument(
         "--reopt-round",
@@ -132,9 +128,7 @@ def main(argv: list[str] | None = None) -> int:
         root = grid.workdir / "airl" / f"seed{seed}"
         reward = root / "reward.airl"
         kwargs = {"demonstrations": str(demos), "seed": seed} | overrides
-        if args.snapshot_every:  # saving changes nothing the run computes: not a setting
-            kwargs |= {"save_reward_every": args.snapshot_every}
-            kwargs |= {"save_reward_path": str(reward)}
+        kwargs |= snapshot_kwargs(args, reward)
         phase = Phase(
             args.env,
             args.steps,

@@ -57,6 +57,7 @@ from benchmarks.common import (
     no_demos_message,
     optional_airl_kwargs,
     positive_int,
+    snapshot_kwargs,
     train_phase,
     true_return,
     with_n_steps,
@@ -144,6 +145,9 @@ def main(argv: list[str] | None = None) -> int:
                 airl_kwargs = airl | {"demonstrations": str(demos), "seed": seed}
                 airl_kwargs |= {"entropy_weight": config.entropy_weight, "replay_iterations": 20}
                 airl_kwargs |= optional_airl_kwargs(args)
+                if key != "gail":  # GAIL learns no reward
+                    reward = grid.workdir / key / f"seed{seed}" / "reward.airl"
+                    airl_kwargs |= snapshot_kwargs(args, reward)
             phase = Phase(
                 args.env,
                 config.steps,

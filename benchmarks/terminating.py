@@ -39,6 +39,7 @@ from benchmarks.common import (
     override_kwargs,
     package_defaults,
     positive_int,
+    snapshot_kwargs,
     train_phase,
     true_return,
 )
@@ -87,12 +88,6 @@ def main(argv: list[str] | None = None) -> int:
         metavar="K",
         help="drop the last K steps of each terminated demonstration, and mark it truncated",
     )
-    parser.add_argument(
-        "--snapshot-every",
-        type=positive_int,
-        metavar="N",
-        help="also save the reward every N rounds (reward-roundNNNNN.airl beside reward.airl)",
-    )
     add_common_flags(parser)
     args = parser.parse_args(argv)
     try:
@@ -124,9 +119,7 @@ def main(argv: list[str] | None = None) -> int:
             root = grid.workdir / method / f"seed{seed}"
             kwargs = {"demonstrations": str(demos), "seed": seed} | METHODS[method] | overrides
             reward = root / "reward.airl"
-            if args.snapshot_every:  # saving changes nothing the run computes: not a setting
-                kwargs |= {"save_reward_every": args.snapshot_every}
-                kwargs |= {"save_reward_path": str(reward)}
+            kwargs |= snapshot_kwargs(args, reward)
             phase = Phase(args.env, steps, airl=kwargs, reward_out=reward, **common)
             policy = train_phase(root / "irl", phase, seed)
             mean, std = true_return(policy, args.env, args.eval_episodes, seed)

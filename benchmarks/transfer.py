@@ -66,6 +66,7 @@ from benchmarks.common import (
     no_demos_message,
     optional_airl_kwargs,
     positive_int,
+    snapshot_kwargs,
     train_phase,
     true_return,
     with_n_steps,
@@ -226,6 +227,8 @@ def make_methods(
         phase = Phase(task.train_id, task.steps, airl=airl, **common)
         if airl.get("discriminator") != "gail":
             phase.reward_out = run / "reward.airl"
+            assert phase.airl is not None
+            phase.airl |= snapshot_kwargs(args, phase.reward_out)
         policy = train_phase(run / "irl", phase, seed)
         train_mean, _ = true_return(policy, task.train_id, episodes, seed)
         return policy, run, train_mean

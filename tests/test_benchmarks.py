@@ -250,7 +250,7 @@ def run_twice(main: Any, argv: list[str], tmp_path: Path, capsys: Any) -> tuple[
 @pytest.mark.slow
 def test_transfer_pointmaze_smoke_and_rerun(tmp_path: Path, capsys: Any) -> None:
     argv = ["--task", "pointmaze", "--steps", "2048", "--transfer-steps", "2048"]
-    first, second = run_twice(transfer.main, argv, tmp_path, capsys)
+    first, second = run_twice(transfer.main, [*argv, "--snapshot-every", "1"], tmp_path, capsys)
     methods = set(transfer.METHODS)
     summary = check_outputs(tmp_path / "out", "transfer_pointmaze", methods)
     check_normalised_against(summary, "random", "oracle")
@@ -264,6 +264,10 @@ def test_transfer_pointmaze_smoke_and_rerun(tmp_path: Path, capsys: Any) -> None
     assert "skipping" not in first
     assert all(f"skipping {m}/seed0: finished" in second for m in methods)
     assert (tmp_path / "work" / "airl_state_only" / "seed0" / "reward.airl").is_file()
+    # 2048 steps are one round of 4 x 512: its snapshot, for the AIRL methods, not GAIL's
+    for method, saved in (("airl_state_action", True), ("gail", False)):
+        snapshot = tmp_path / "work" / method / "seed0" / "reward-round00001.airl"
+        assert snapshot.is_file() == saved
     assert (tmp_path / "out" / "transfer_pointmaze_reward.png").read_bytes().startswith(b"\x89PNG")
     rerun = json.loads((tmp_path / "out" / "transfer_pointmaze.json").read_text())
     assert rerun == summary
