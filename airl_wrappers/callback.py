@@ -146,6 +146,11 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
             the expert's states, r_abs −0.42). Measured, ``"mean"`` did not help: Hopper (seed
             10, 300k + 300k) re-optimised to 0.07 of the expert against 0.25 with ``"zero"``;
             CartPole (seed 10) to 1.00 with "mean", as the defaults do on seeds 0–2.
+        absorbing_lr_scale: r_abs's learning rate as a multiple of ``disc_lr``. Adam moves the
+            one scalar by about its rate a step, so at 1 it trails g for tens of rounds. On
+            Hopper with the expert's falls cut, 30 (with ``absorbing_log_pi="mean"``) made the
+            AIRL policy imitate (0.97 against 0.03, seed 10) and its round-36 snapshot
+            re-optimise above the expert (docs/results.md, absorbing states).
         seed: seeds the reward model's initialisation and minibatch sampling.
         save_reward_path: where to write the reward file when training ends (handy where no
             code runs after ``learn``, e.g. rl-zoo3's ``callback:`` entries).
@@ -179,6 +184,7 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
         absorbing: bool = True,
         absorbing_weight: Literal["episode", "horizon"] = "horizon",
         absorbing_log_pi: Literal["zero", "mean"] = "zero",
+        absorbing_lr_scale: float = 1.0,
         seed: int | None = None,
         save_reward_path: str | os.PathLike[str] | None = None,
         save_reward_every: int | None = None,
@@ -214,6 +220,11 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
         self.absorbing = bool(absorbing)
         self.absorbing_weight = one_of("absorbing_weight", absorbing_weight, ("episode", "horizon"))
         self.absorbing_log_pi = one_of("absorbing_log_pi", absorbing_log_pi, ("zero", "mean"))
+        self.absorbing_lr_scale = float(absorbing_lr_scale)
+        if not (np.isfinite(self.absorbing_lr_scale) and self.absorbing_lr_scale > 0):
+            raise ValueError(
+                f"absorbing_lr_scale must be a finite number > 0, got {absorbing_lr_scale}"
+            )
         self.seed = seed
         self.save_reward_path = save_reward_path
         if save_reward_every is not None and (save_reward_every < 1 or save_reward_path is None):

@@ -45,6 +45,7 @@ class RewardModelSetup:
     disc_lr: float
     disc_weight_decay: float
     disc_grad_penalty: float
+    absorbing_lr_scale: float
     seed: int | None
     _pending_state: dict[str, Any] | None
     model: Any  # the on-policy algorithm (checked at set-up)
@@ -101,6 +102,7 @@ class RewardModelSetup:
             weight_decay=self.disc_weight_decay,
             grad_penalty=self.disc_grad_penalty,
             generator=self.generator,
+            absorbing_lr_scale=self.absorbing_lr_scale,
         )
         if self._pending_state is None:
             # Only a fresh run draws a seed: a resumed one restores its generator, and drawing

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import torch
 import torch.nn.functional as F
@@ -82,9 +83,10 @@ def interpolate(expert: Batch, policy: Batch, generator: torch.Generator | None)
     )
 
 
-def adam(params: Iterable[torch.nn.Parameter], lr: float, weight_decay: float) -> torch.optim.Adam:
+def adam(params: Iterable[Any], lr: float, weight_decay: float) -> torch.optim.Adam:
     """Adam, fused into one kernel where this torch and device have it: the same update, and
-    on these small networks a per-parameter loop of small ops is about a quarter of a step."""
+    on these small networks a per-parameter loop of small ops is about a quarter of a step.
+    ``params`` are parameters, or parameter groups (dicts) with settings of their own."""
     params = list(params)
     try:
         return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, fused=True)
@@ -112,9 +114,17 @@ class DiscriminatorTrainer:
         weight_decay: float = 0.0,
         grad_penalty: float = 0.0,
         generator: torch.Generator | None = None,
+        absorbing_lr_scale: float = 1.0,
     ):
         self.reward_net = reward_net
-        self.optimizer = adam(reward_net.parameters(), lr, weight_decay)
+        r_abs = reward_net.absorbing_logit
+        params: Any = reward_net.parameters()
+        if absorbing_lr_scale != 1.0 and r_abs is not None:
+            # Adam moves a parameter by about lr a step whatever its gradient, so one scalar
+            # r_abs trails g, whose output moves through many parameters at once.
+            rest = [p for p in reward_net.parameters() if p is not r_abs]
+            params = [{"params": rest}, {"params": [r_abs], "lr": lr * absorbing_lr_scale}]
+        self.optimizer = adam(params, lr, weight_decay)
         self.grad_penalty = float(grad_penalty)
         self.generator = generator
 

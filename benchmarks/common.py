@@ -111,6 +111,7 @@ def add_common_flags(parser: argparse.ArgumentParser) -> None:
     add("--log-pi", choices=("clipped", "sampled"), help="log π of the executed or sampled action")
     add("--absorbing-weight", choices=("episode", "horizon"), help="weight of absorbing rows")
     add("--absorbing-log-pi", choices=("zero", "mean"), help="log π of the absorbing action")
+    add("--absorbing-lr-scale", type=float, help="r_abs's learning rate over disc_lr")
     add("--n-steps", type=positive_int, help="TRPO steps per env per update (batch / envs)")
     add(
         "--snapshot-every",
@@ -140,6 +141,7 @@ AIRL_FLAGS = (
     "log_pi",
     "absorbing_weight",
     "absorbing_log_pi",
+    "absorbing_lr_scale",
 )
 
 

@@ -16,9 +16,11 @@ terminates and marks it truncated, so no expert data reaches the absorbing state
 before it; the cut demonstrations are written into the work directory.
 
 Each trains that learner for ``--steps``, and a fresh one (another seed) is then trained for
-``--steps`` on ``LearnedRewardWrapper(env, reward)``. Both policies are scored by true return
-(deterministic actions), expert-normalised against the manifest's demonstration and random
-returns. Writes ``OUT/terminating_<env>.json``; resumable like the other benchmarks.
+``--steps`` on ``LearnedRewardWrapper(env, reward)``: the final reward, or with
+``--reopt-round R`` (and ``--snapshot-every``) the snapshot saved after round R. Both
+policies are scored by true return (deterministic actions), expert-normalised against the
+manifest's demonstration and random returns. Writes ``OUT/terminating_<env>.json``;
+resumable like the other benchmarks.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from typing import Any
 
 import torch
 
-from airl_wrappers import Demonstrations, Episode, load_demonstrations
+from airl_wrappers import Demonstrations, Episode, load_demonstrations, snapshot_path
 from airl_wrappers.data import demos_path, manifest
 from benchmarks.common import (
     Phase,
@@ -88,8 +90,16 @@ def main(argv: list[str] | None = None) -> int:
         metavar="K",
         help="drop the last K steps of each terminated demonstration, and mark it truncated",
     )
+    parser.add_argument(
+        "--reopt-round",
+        type=positive_int,
+        help="re-optimise the reward snapshot of this round, not the final reward "
+        "(a multiple of --snapshot-every)",
+    )
     add_common_flags(parser)
     args = parser.parse_args(argv)
+    if args.reopt_round and (not args.snapshot_every or args.reopt_round % args.snapshot_every):
+        parser.error("--reopt-round needs a --snapshot-every that divides it")
     try:
         demos, ref = demos_path(args.env), manifest()[args.env]
     except FileNotFoundError as err:
@@ -103,6 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     settings |= {"overrides": overrides} if overrides else {}
     settings |= {"first_seed": args.first_seed} if args.first_seed else {}
     settings |= {"cut_expert_falls": args.cut_expert_falls} if args.cut_expert_falls else {}
+    settings |= {"reopt_round": args.reopt_round} if args.reopt_round else {}
     settings |= {"package_defaults": package_defaults()}  # a changed default: a new directory
     name = f"terminating_{args.env.replace('/', '__')}"
     grid = Grid(args.workdir, name, settings)
@@ -123,6 +134,8 @@ def main(argv: list[str] | None = None) -> int:
             phase = Phase(args.env, steps, airl=kwargs, reward_out=reward, **common)
             policy = train_phase(root / "irl", phase, seed)
             mean, std = true_return(policy, args.env, args.eval_episodes, seed)
+            if args.reopt_round:
+                reward = snapshot_path(reward, args.reopt_round)
             reopt = train_phase(
                 root / "reopt", Phase(args.env, steps, reward=reward, **common), seed + 1
             )

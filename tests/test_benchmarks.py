@@ -515,7 +515,7 @@ def test_terminating_smoke_learns_r_abs_only_with_absorbing_states(
     tmp_path: Path, capsys: Any
 ) -> None:
     argv = ["--env", "CartPole-v1", "--steps", "1024", "--snapshot-every", "2"]
-    first, second = run_twice(terminating.main, argv, tmp_path, capsys)
+    first, second = run_twice(terminating.main, [*argv, "--reopt-round", "2"], tmp_path, capsys)
     methods = set(terminating.METHODS)
     summary = check_outputs(
         tmp_path / "out", "terminating_CartPole-v1", methods | {f"{m}_reopt" for m in methods}
@@ -530,6 +530,11 @@ def test_terminating_smoke_learns_r_abs_only_with_absorbing_states(
     # 1024 steps are 4 rounds of 8 envs x 32 steps: snapshots after rounds 2 and 4 only
     snapshots = sorted(p.name for p in (work / "absorbing" / "seed0").glob("reward-round*"))
     assert snapshots == ["reward-round00002.airl", "reward-round00004.airl"]
+    # the learner re-optimised round 2's snapshot, as the settings record
+    assert json.loads((work / "settings.json").read_text())["reopt_round"] == 2
+    with pytest.raises(SystemExit):  # a round no snapshot is saved at
+        terminating.main(["--snapshot-every", "2", "--reopt-round", "3"])
+    assert "--snapshot-every that divides it" in capsys.readouterr().err
     # a random CartPole policy falls within 1024 steps and the expert never does: ending is
     # policy-like, so r_abs falls below 0; without absorbing states there is none
     assert with_abs.absorbing_value < 0 and without.absorbing_value == 0.0

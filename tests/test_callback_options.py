@@ -175,6 +175,8 @@ def test_running_scaling_tracks_expert_and_policy_and_resumes(
         ({"obs_scaling": "minmax"}, "obs_scaling must be"),
         ({"replay_current_share": 1.5}, "replay_current_share"),
         ({"replay": "all"}, "replay must be"),
+        ({"absorbing_lr_scale": 0}, "absorbing_lr_scale must be a finite number > 0, got 0"),
+        ({"absorbing_lr_scale": float("nan")}, "absorbing_lr_scale must be"),
     ],
 )
 def test_bad_options_are_named(

@@ -320,3 +320,35 @@ def test_a_step_refuses_classes_of_different_sizes() -> None:
 
     with pytest.raises(ValueError, match=r"as many policy rows as expert rows \(3 against 4\)"):
         DiscriminatorTrainer(net).step(batch(4), batch(3))
+
+
+def test_absorbing_lr_scale_multiplies_r_abs_step_and_no_other() -> None:
+    # Adam's first step moves every parameter by its learning rate (m / √v = ±1): r_abs by
+    # lr · scale, the networks' weights by lr, as with a scale of 1.
+    def first_step(scale: float) -> tuple[float, torch.Tensor]:
+        torch.manual_seed(0)
+        net = RewardNet(RewardNetConfig(obs_dim=1, act_dim=1, gamma=0.9, absorbing=True))
+        before = [p.detach().clone() for p in net.parameters()]
+        trainer = DiscriminatorTrainer(net, lr=1e-2, absorbing_lr_scale=scale)
+        n = 8
+        flags = (torch.arange(n) < 2).float()
+        zero = torch.zeros(n)
+        e, p = torch.randn(n, 1), torch.randn(n, 1)
+        trainer.step(
+            Batch(e, zero[:, None], e, zero, zero, zero),
+            Batch(p, zero[:, None], p, zero, zero, flags),
+        )
+        assert net.absorbing_logit is not None
+        moved = [
+            (q.detach() - b).abs().max()
+            for q, b in zip(net.parameters(), before, strict=True)
+            if q is not net.absorbing_logit
+        ]
+        return float(net.absorbing_logit.detach()), torch.stack(moved)
+
+    r1, moved1 = first_step(1.0)
+    r30, moved30 = first_step(30.0)
+    assert r1 == pytest.approx(-1e-2, rel=1e-4)  # policy rows end there: it falls
+    assert r30 == pytest.approx(-0.3, rel=1e-4)
+    torch.testing.assert_close(moved30, moved1)
+    assert float(moved1.max()) == pytest.approx(1e-2, rel=1e-3)
