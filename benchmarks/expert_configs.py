@@ -58,10 +58,12 @@ EXPERTS: dict[str, ExpertConfig] = {
     ),
     # The authors' ant (gear 30, 111 observations). Their experts were TRPO with entropy
     # weight 0.1, 1500 iterations of 20000 steps (inverse_rl's scripts/ant_data_collect.py);
-    # here rl-zoo3's TRPO for Hopper/Ant with the same entropy weight, at a sixth of the steps.
+    # here rl-zoo3's TRPO for Hopper/Ant with the same entropy weight, at a tenth of the steps:
+    # its training returns levelled off at about 950-1000 from 2.5M steps on, so the run meant
+    # for 5M (checkpoints every 500k) was stopped at its 3M checkpoint.
     "airl_wrappers/Ant-v0": ExpertConfig(
         "trpo",
-        5_000_000,
+        3_000_000,
         2,
         {"n_steps": 1024, "batch_size": 128, "gamma": 0.99, "gae_lambda": 0.95},
         n_episodes=100,
