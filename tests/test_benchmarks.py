@@ -544,10 +544,12 @@ def test_terminating_smoke_learns_r_abs_only_with_absorbing_states(
 
 
 def test_terminating_without_demonstrations_names_the_command(
-    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    # the authors' ant has an expert entry but no shipped demonstrations yet
+    # an env with an expert entry, in a checkout whose demonstrations directory is empty
     assert "airl_wrappers/Ant-v0" in train_experts.EXPERTS
+    monkeypatch.setattr(airl_wrappers.data, "DEMOS_DIR", tmp_path)
+    monkeypatch.setattr(airl_wrappers.data, "MANIFEST", tmp_path / "manifest.json")
     with pytest.raises(FileNotFoundError):
         demos_path("airl_wrappers/Ant-v0")
     with pytest.raises(SystemExit) as exit_info:
