@@ -14,12 +14,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from sb3_contrib import TRPO
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 
 import airl_wrappers.data
 import airl_wrappers.envs  # noqa: F401  (registers the maze)
-from airl_wrappers import load_demonstrations, load_reward
+from airl_wrappers import SpaceMismatchError, load_demonstrations, load_reward
 from airl_wrappers.data import demos_path, manifest
 from airl_wrappers.envs import point_maze
 from airl_wrappers.reward_file import save_reward_file
@@ -29,6 +30,7 @@ from benchmarks import (
     defaults,
     imitation,
     maze_figure,
+    reopt_probe,
     tables,
     terminating,
     train_experts,
@@ -574,6 +576,31 @@ def test_absorbing_probe_sets_r_abs_and_refuses_rewards_without_one(
     assert absorbing_probe.main(argv) == 0
     assert load_reward(tmp_path / "w" / "reward.airl").absorbing_value == pytest.approx(-147.0)
     assert "r_abs -3.0: re-optimised true return" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_reopt_probe_trains_the_tasks_learner_on_the_reward_it_is_given(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    env = gym.make("airl_wrappers/PointMazeValidation-v0")
+    net = RewardNet(RewardNetConfig(2, 2, state_only=True))
+    reward = save_reward_file(tmp_path / "r.airl", net, env.observation_space, env.action_space)
+    work = tmp_path / "w"
+    argv = ["--task", "pointmaze-validation", "--steps", "2048", "--workdir", str(work)]
+    assert reopt_probe.main([str(reward), *argv, "--eval-episodes", "2"]) == 0
+    assert f"on {env.spec.id}: re-optimised true return" in capsys.readouterr().out  # type: ignore[union-attr]
+    model = TRPO.load(work / "reopt" / "model.zip")  # the task's learner and rollout (4 x 512)
+    assert model.num_timesteps == 2048 and model.n_steps == 512 and model.n_envs == 4
+    with pytest.raises(SystemExit) as exit_info:
+        reopt_probe.main([str(tmp_path / "missing.airl"), *argv])
+    assert exit_info.value.code == 2 and "no reward file" in capsys.readouterr().err
+    # the file given is the one the learner is wrapped with: another env's reward does not fit
+    cart = gym.make("CartPole-v1")
+    other = RewardNet(RewardNetConfig(4, 2))
+    spaces_ = (cart.observation_space, cart.action_space)
+    wrong = save_reward_file(tmp_path / "cart.airl", other, *spaces_)
+    with pytest.raises(SpaceMismatchError):
+        reopt_probe.main([str(wrong), *argv, "--workdir", str(tmp_path / "w2")])
 
 
 def test_pendulum_probe_finds_the_peak_of_a_g_that_is_cos_theta(tmp_path: Path) -> None:
