@@ -5,6 +5,8 @@
 A fresh learner with the task's settings (``benchmarks.transfer``'s TRPO, rollout and
 observation normalisation) on ``LearnedRewardWrapper(test env, REWARD)``, scored by true return
 on the test env (deterministic actions), as ``transfer`` scores its ``airl_*`` methods.
+``--env`` re-optimises on another env instead (the training env, to tell a reward that does not
+transfer from one that does not re-optimise at all).
 Resumable: the same command continues from the last checkpoint.
 """
 
@@ -23,6 +25,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.reopt_probe")
     parser.add_argument("reward", type=Path)
     parser.add_argument("--task", required=True, choices=sorted(TASKS))
+    parser.add_argument("--env", help="re-optimise on this env (default: the task's test env)")
     parser.add_argument("--steps", type=positive_int, help="default: the task's transfer steps")
     parser.add_argument("--seed", type=int, default=1, help="the learner's (transfer: seed + 1)")
     parser.add_argument("--eval-episodes", type=positive_int, default=20)
@@ -31,8 +34,9 @@ def main(argv: list[str] | None = None) -> int:
     if not args.reward.is_file():
         parser.error(f"no reward file {args.reward}")
     task = TASKS[args.task]
+    env_id = args.env or task.test_id
     phase = Phase(
-        task.test_id,
+        env_id,
         args.steps or task.transfer_steps,
         task.n_envs,
         task.trpo,
@@ -42,8 +46,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     torch.set_num_threads(1)
     policy = train_phase(args.workdir / "reopt", phase, args.seed)
-    mean, std = true_return(policy, task.test_id, args.eval_episodes, args.seed - 1)
-    print(f"{args.reward} on {task.test_id}: re-optimised true return {mean:.1f} ± {std:.1f}")
+    mean, std = true_return(policy, env_id, args.eval_episodes, args.seed - 1)
+    print(f"{args.reward} on {env_id}: re-optimised true return {mean:.1f} ± {std:.1f}")
     return 0
 
 
