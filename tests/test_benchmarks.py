@@ -594,6 +594,10 @@ def test_reopt_probe_trains_the_tasks_learner_on_the_reward_it_is_given(
     with pytest.raises(SystemExit) as exit_info:
         reopt_probe.main([str(tmp_path / "missing.airl"), *argv])
     assert exit_info.value.code == 2 and "no reward file" in capsys.readouterr().err
+    # --env re-optimises on another env than the task's test env (the training maze here)
+    other_env = ["--env", "airl_wrappers/PointMazeTrain-v0", "--eval-episodes", "2"]
+    assert reopt_probe.main([str(reward), *argv, *other_env, "--workdir", str(tmp_path / "t")]) == 0
+    assert "on airl_wrappers/PointMazeTrain-v0: re-optimised" in capsys.readouterr().out
     # the file given is the one the learner is wrapped with: another env's reward does not fit
     cart = gym.make("CartPole-v1")
     other = RewardNet(RewardNetConfig(4, 2))
