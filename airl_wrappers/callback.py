@@ -150,7 +150,7 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
             one scalar by about its rate a step, so at 1 it trails g for tens of rounds. On
             Hopper with the expert's falls cut, 30 (with ``absorbing_log_pi="mean"``) made the
             AIRL policy imitate (0.97 against 0.03, seed 10) and its round-36 snapshot
-            re-optimise above the expert (docs/results.md, absorbing states).
+            re-optimise to 1.50 of the expert on seeds 0–2 (docs/faq.md has the recipe).
         seed: seeds the reward model's initialisation and minibatch sampling.
         save_reward_path: where to write the reward file when training ends (handy where no
             code runs after ``learn``, e.g. rl-zoo3's ``callback:`` entries).
