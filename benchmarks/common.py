@@ -35,7 +35,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 from torch import nn
 from tqdm.auto import tqdm
 
-from airl_wrappers import AIRLCallback, LearnedRewardWrapper
+from airl_wrappers import AIRLCallback, LearnedRewardWrapper, snapshot_path
 from airl_wrappers._io import atomic_write_bytes
 from airl_wrappers.cli_parser import positive_int
 from airl_wrappers.obs_scaling import OBS_SCALINGS
@@ -172,6 +172,28 @@ def snapshot_kwargs(args: argparse.Namespace, reward: Path) -> dict[str, Any]:
     if not args.snapshot_every:
         return {}
     return {"save_reward_every": args.snapshot_every, "save_reward_path": str(reward)}
+
+
+def add_reopt_round(parser: argparse.ArgumentParser) -> None:
+    """``--reopt-round R``, for scripts that re-optimise in the same run: the snapshot of round R
+    (saved by ``--snapshot-every``), not the final reward; ``check_reopt_round`` checks it."""
+    parser.add_argument(
+        "--reopt-round",
+        type=positive_int,
+        help="re-optimise the reward snapshot of this round, not the final reward "
+        "(a multiple of --snapshot-every)",
+    )
+
+
+def check_reopt_round(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """A usage error unless ``--reopt-round`` names a round that ``--snapshot-every`` saves."""
+    if args.reopt_round and (not args.snapshot_every or args.reopt_round % args.snapshot_every):
+        parser.error("--reopt-round needs a --snapshot-every that divides it")
+
+
+def reopt_reward(args: argparse.Namespace, reward: Path) -> Path:
+    """The file to re-optimise: ``reward``, or its snapshot of ``--reopt-round``."""
+    return snapshot_path(reward, args.reopt_round) if args.reopt_round else reward
 
 
 def package_defaults() -> dict[str, Any]:

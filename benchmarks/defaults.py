@@ -22,16 +22,18 @@ from typing import Any
 
 import torch
 
-from airl_wrappers import snapshot_path
 from airl_wrappers.data import demos_path, manifest
 from benchmarks.common import (
     ZOO_PPO,
     Phase,
     Record,
     add_common_flags,
+    add_reopt_round,
+    check_reopt_round,
     override_kwargs,
     package_defaults,
     positive_int,
+    reopt_reward,
     snapshot_kwargs,
     train_phase,
     true_return,
@@ -55,12 +57,6 @@ def main(argv: list[str] | None = None) -> int:
         help="re-optimise f = g + γ·h(s') − h(s) (LearnedRewardWrapper(shaped=True)), not g",
     )
     parser.add_argument(
-        "--reopt-round",
-        type=positive_int,
-        help="re-optimise the reward snapshot of this round, not the final reward "
-        "(a multiple of --snapshot-every)",
-    )
-    parser.add_argument(
         "--algo",
         choices=("trpo", "ppo"),
         default="trpo",
@@ -80,10 +76,10 @@ def main(argv: list[str] | None = None) -> int:
         type=json.loads,
         help="JSON: the learner's settings to change in the AIRL phase only",
     )
+    add_reopt_round(parser)
     add_common_flags(parser)
     args = parser.parse_args(argv)
-    if args.reopt_round and (not args.snapshot_every or args.reopt_round % args.snapshot_every):
-        parser.error("--reopt-round needs a --snapshot-every that divides it")
+    check_reopt_round(parser, args)
     if args.algo == "ppo" and args.env not in ZOO_PPO:
         parser.error(f"--algo ppo has tuned settings for {', '.join(ZOO_PPO)} only")
     args.reopt_algo = args.reopt_algo or args.algo
@@ -140,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         policy = train_phase(root / "irl", phase, seed)
         mean, std = true_return(policy, args.env, args.eval_episodes, seed)
-        reward = snapshot_path(reward, args.reopt_round) if args.reopt_round else reward
+        reward = reopt_reward(args, reward)
         steps = args.reopt_steps or args.steps
         # The same learner re-optimises with the same settings; SAC with its own defaults.
         same = args.reopt_algo == args.algo

@@ -46,6 +46,14 @@ MUJOCO_PPO: dict[str, Any] = {
     },
 }
 
+# rl-zoo3's tuned TRPO for Hopper (and its other MuJoCo walkers), with 2 envs.
+ZOO_TRPO_LOCOMOTION: dict[str, Any] = {
+    "n_steps": 1024,
+    "batch_size": 128,
+    "gamma": 0.99,
+    "gae_lambda": 0.95,
+}
+
 EXPERTS: dict[str, ExpertConfig] = {
     # rl-zoo3's SAC settings: near-optimal swing-ups from every start in 20k steps.
     "Pendulum-v1": ExpertConfig("sac", 20_000, 1, {"learning_rate": 1e-3}),
@@ -65,7 +73,7 @@ EXPERTS: dict[str, ExpertConfig] = {
         "trpo",
         3_000_000,
         2,
-        {"n_steps": 1024, "batch_size": 128, "gamma": 0.99, "gae_lambda": 0.95},
+        ZOO_TRPO_LOCOMOTION,
         n_episodes=100,
         normalize=True,
         entropy_weight=0.1,
@@ -103,7 +111,7 @@ EXPERTS: dict[str, ExpertConfig] = {
         "trpo",
         1_000_000,
         2,
-        {"n_steps": 1024, "batch_size": 128, "gamma": 0.99, "gae_lambda": 0.95},
+        ZOO_TRPO_LOCOMOTION,
         n_episodes=50,
         normalize=True,
     ),

@@ -31,16 +31,19 @@ from typing import Any
 
 import torch
 
-from airl_wrappers import Demonstrations, Episode, load_demonstrations, snapshot_path
+from airl_wrappers import Demonstrations, Episode, load_demonstrations
 from airl_wrappers.data import demos_path, manifest
 from benchmarks.common import (
     Phase,
     Record,
     add_common_flags,
+    add_reopt_round,
+    check_reopt_round,
     no_demos_message,
     override_kwargs,
     package_defaults,
     positive_int,
+    reopt_reward,
     snapshot_kwargs,
     train_phase,
     true_return,
@@ -90,16 +93,10 @@ def main(argv: list[str] | None = None) -> int:
         metavar="K",
         help="drop the last K steps of each terminated demonstration, and mark it truncated",
     )
-    parser.add_argument(
-        "--reopt-round",
-        type=positive_int,
-        help="re-optimise the reward snapshot of this round, not the final reward "
-        "(a multiple of --snapshot-every)",
-    )
+    add_reopt_round(parser)
     add_common_flags(parser)
     args = parser.parse_args(argv)
-    if args.reopt_round and (not args.snapshot_every or args.reopt_round % args.snapshot_every):
-        parser.error("--reopt-round needs a --snapshot-every that divides it")
+    check_reopt_round(parser, args)
     try:
         demos, ref = demos_path(args.env), manifest()[args.env]
     except FileNotFoundError as err:
@@ -134,8 +131,7 @@ def main(argv: list[str] | None = None) -> int:
             phase = Phase(args.env, steps, airl=kwargs, reward_out=reward, **common)
             policy = train_phase(root / "irl", phase, seed)
             mean, std = true_return(policy, args.env, args.eval_episodes, seed)
-            if args.reopt_round:
-                reward = snapshot_path(reward, args.reopt_round)
+            reward = reopt_reward(args, reward)
             reopt = train_phase(
                 root / "reopt", Phase(args.env, steps, reward=reward, **common), seed + 1
             )

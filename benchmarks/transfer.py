@@ -224,11 +224,10 @@ def make_methods(
         airl |= {"demonstrations": str(args.demos or demos_path(task.train_id)), "seed": seed}
         airl |= {"entropy_weight": task.entropy_weight, "replay_iterations": 20}
         airl |= optional_airl_kwargs(args)
-        phase = Phase(task.train_id, task.steps, airl=airl, **common)
-        if airl.get("discriminator") != "gail":
-            phase.reward_out = run / "reward.airl"
-            assert phase.airl is not None
-            phase.airl |= snapshot_kwargs(args, phase.reward_out)
+        reward_out = None if airl.get("discriminator") == "gail" else run / "reward.airl"
+        if reward_out is not None:
+            airl |= snapshot_kwargs(args, reward_out)
+        phase = Phase(task.train_id, task.steps, airl=airl, reward_out=reward_out, **common)
         policy = train_phase(run / "irl", phase, seed)
         train_mean, _ = true_return(policy, task.train_id, episodes, seed)
         return policy, run, train_mean
