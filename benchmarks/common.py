@@ -340,6 +340,25 @@ def read_curve(path: Path) -> list[tuple[int, float, int]]:
     return rows
 
 
+def restore_obs_rms(env: VecNormalize, stats_file: Path) -> None:
+    """Load a checkpoint's observation statistics (``vecnorm-<steps>.npz``) into ``env``."""
+    with np.load(stats_file, allow_pickle=False) as stats:
+        rms: Any = env.obs_rms
+        rms.mean, rms.var, rms.count = stats["mean"], stats["var"], float(stats["count"])
+
+
+def load_finished(directory: Path, env_id: str, algo: str = "trpo") -> Trained:
+    """A phase's saved policy (``model.zip``, and its observation statistics if it had any),
+    to act on raw observations of ``env_id``, as ``train_phase`` returns a finished one."""
+    model = LEARNERS[algo].load(directory / "model.zip", device="cpu")
+    stats = directory / f"vecnorm-{model.num_timesteps}.npz"
+    if not stats.is_file():
+        return Trained(model, None)
+    env = VecNormalize(make_vec_env(env_id, n_envs=1), norm_reward=False, training=False)
+    restore_obs_rms(env, stats)
+    return Trained(model, env)
+
+
 def train_phase(directory: Path, phase: Phase, seed: int) -> Trained:
     """Train, resume, or (when finished) just load one phase; returns the trained policy."""
     directory.mkdir(parents=True, exist_ok=True)
@@ -360,9 +379,7 @@ def train_phase(directory: Path, phase: Phase, seed: int) -> Trained:
     if phase.normalize:
         env = VecNormalize(env, norm_reward=False)
         if done:
-            with np.load(directory / f"vecnorm-{done}.npz", allow_pickle=False) as stats:
-                rms: Any = env.obs_rms
-                rms.mean, rms.var, rms.count = stats["mean"], stats["var"], float(stats["count"])
+            restore_obs_rms(env, directory / f"vecnorm-{done}.npz")
     airl = AIRLCallback(**phase.airl) if phase.airl is not None else None
     if model is None:
         model = learner("MlpPolicy", env, seed=seed, device="cpu", **phase.trpo)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import os
@@ -20,7 +21,13 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 import airl_wrappers.data
 import airl_wrappers.envs  # noqa: F401  (registers the maze)
-from airl_wrappers import SpaceMismatchError, load_demonstrations, load_reward
+from airl_wrappers import (
+    Demonstrations,
+    Episode,
+    SpaceMismatchError,
+    load_demonstrations,
+    load_reward,
+)
 from airl_wrappers.data import demos_path, manifest
 from airl_wrappers.envs import point_maze
 from airl_wrappers.reward_file import save_reward_file
@@ -31,6 +38,7 @@ from benchmarks import (
     imitation,
     maze_figure,
     reopt_probe,
+    snapshot_probe,
     tables,
     terminating,
     train_experts,
@@ -605,6 +613,67 @@ def test_reopt_probe_trains_the_tasks_learner_on_the_reward_it_is_given(
     wrong = save_reward_file(tmp_path / "cart.airl", other, *spaces_)
     with pytest.raises(SpaceMismatchError):
         reopt_probe.main([str(wrong), *argv, "--workdir", str(tmp_path / "w2")])
+
+
+def test_snapshot_probe_compares_g_with_the_true_reward_on_expert_and_random_states(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    env = gym.make("Pendulum-v1")
+    net = RewardNet(RewardNetConfig(obs_dim=3, act_dim=1, g_hidden=()))
+    with torch.no_grad():
+        net.g_net[0].weight.copy_(torch.tensor([[1.0, 0.0, 0.0]]))  # g = cos θ
+        net.g_net[0].bias.zero_()
+    spaces_ = (env.observation_space, env.action_space)
+    final = save_reward_file(tmp_path / "reward.airl", net, *spaces_)
+    early = save_reward_file(tmp_path / "reward-round00002.airl", net, *spaces_)
+    upright = np.tile([1.0, 0.0, 0.0], (6, 1)).astype(np.float32)  # the expert stands upright
+    episode = Episode(upright, np.zeros((5, 1), np.float32), np.zeros(5))
+    demos = Demonstrations([episode, episode]).save(tmp_path / "demos.npz")
+    learner = tmp_path / "learner"
+    learner.mkdir()
+    TRPO("MlpPolicy", env, seed=0).save(learner / "model.zip")  # an untrained policy
+    out = tmp_path / "probe.csv"
+    argv = [str(final), str(early), "--env", "Pendulum-v1", "--demos", str(demos)]
+    argv += ["--episodes", "2", "--learner", str(learner), "--out", str(out)]
+    assert snapshot_probe.main(argv) == 0
+    assert "learner" in capsys.readouterr().out
+    rows = list(csv.DictReader(out.open()))
+    assert [row["round"] for row in rows] == ["2", "final"]  # snapshots first, by round
+    # by hand: the random states of the same seeds, g = their cos θ, against their true rewards
+    states, rewards = snapshot_probe.visited_states("Pendulum-v1", 2, 0)
+    assert len(states) == 400  # two 200-step episodes
+    cos = states[:, 0]
+    pooled = np.concatenate([np.ones(10), cos])
+    row = {key: float(value) for key, value in rows[0].items() if key != "round"}
+    assert row["g_expert"] == pytest.approx(1.0, abs=1e-6)
+    assert row["g_random"] == pytest.approx(cos.mean(), abs=1e-5)
+    assert row["pearson_random"] == pytest.approx(np.corrcoef(cos, rewards)[0, 1], abs=1e-5)
+    pooled_r = np.corrcoef(pooled, np.concatenate([np.zeros(10), rewards]))[0, 1]
+    assert row["pearson_pooled"] == pytest.approx(pooled_r, abs=1e-5)
+    assert row["gap"] == pytest.approx((1.0 - cos.mean()) / pooled.std(), abs=1e-4)
+    assert 0.5 < row["pearson_random"] < 1.0  # cos θ ranks a swinging pendulum's states
+    learned = snapshot_probe.visited_states(
+        "Pendulum-v1", 2, 0, snapshot_probe.load_finished(learner, "Pendulum-v1")
+    )
+    assert row["g_learner"] == pytest.approx(learned[0][:, 0].mean(), abs=1e-5)
+    with pytest.raises(SystemExit):  # demonstrations without rewards: nothing to compare with
+        bare = Demonstrations([Episode(upright, np.zeros((5, 1), np.float32))])
+        snapshot_probe.main(
+            [str(final), "--env", "Pendulum-v1", "--demos", str(bare.save(tmp_path / "bare.npz"))]
+        )
+
+
+def test_load_finished_acts_like_the_phase_that_trained_it(tmp_path: Path) -> None:
+    trpo = {"n_steps": 64, "batch_size": 64}
+    phase = Phase("Pendulum-v1", 128, 1, trpo, normalize=True, progress=False)
+    trained = train_phase(tmp_path / "rl", phase, seed=0)
+    loaded = snapshot_probe.load_finished(tmp_path / "rl", "Pendulum-v1")
+    assert trained.vec_normalize is not None and loaded.vec_normalize is not None
+    np.testing.assert_array_equal(
+        loaded.vec_normalize.obs_rms.mean, trained.vec_normalize.obs_rms.mean
+    )
+    obs = np.array([0.6, -0.8, 3.0], dtype=np.float32)  # far from the observed mean: scaling shows
+    np.testing.assert_allclose(loaded.predict(obs)[0], trained.predict(obs)[0], atol=1e-6)
 
 
 def test_pendulum_probe_finds_the_peak_of_a_g_that_is_cos_theta(tmp_path: Path) -> None:
