@@ -13,13 +13,12 @@ import warnings
 from collections.abc import Sequence
 from typing import Any, Literal
 
-import numpy as np
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize, unwrap_vec_normalize
 
-from airl_wrappers.callback_rounds import DiscriminatorRounds, recompute_advantages
+from airl_wrappers.callback_relabel import DIVERGED, BufferRelabel
 from airl_wrappers.callback_setup import RewardModelSetup
 from airl_wrappers.callback_state import CallbackState, snapshot_path
 from airl_wrappers.demonstrations import Demonstrations
@@ -30,20 +29,16 @@ from airl_wrappers.errors import (
     VariableHorizonWarning,
     one_of,
     require_finite,
+    require_number,
 )
 from airl_wrappers.formats import load_demonstrations, resolve_time_limits
 from airl_wrappers.obs_scaling import ObsScaling, RunningMoments, check_obs_scaling
 from airl_wrappers.replay import Rollout, RolloutReplay, rollout_rows, with_absorbing_rows
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig
-from airl_wrappers.spaces import action_dim, check_supported, obs_dim
-
-DIVERGED = (
-    "The discriminator diverged: lower disc_lr, raise disc_grad_penalty, or check the "
-    "demonstrations and observations for huge values. Training stopped before SB3 saw them."
-)
+from airl_wrappers.spaces import check_supported
 
 
-class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCallback):
+class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback):
     """Learn an AIRL reward while an SB3 on-policy algorithm (TRPO, PPO, A2C) trains on it.
 
     The defaults were chosen on held-out point mazes and on Pendulum's selection seeds
@@ -99,12 +94,10 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
         obs_scaling: how the reward model scales observations (kept inside the saved reward):
             ``"none"`` (raw, as the authors' code), ``"bounds"`` (the observation space's
             finite bounds onto [−1, 1]), ``"running"`` (mean and std of every expert and
-            policy observation so far) or ``"expert"`` (the expert's mean and std, which
-            puts unseen states many σ away; see `airl_wrappers.obs_scaling`). Validation
-            mazes: 0.71 with ``"none"``, 0.40 with ``"expert"``; with the penalty and "g",
-            ``"bounds"`` kept the mazes' score and gave Pendulum's re-optimised reward 0.95
-            against 0.91 with ``"none"`` (seed 10), the penalty then in the same units on every
-            dimension (Pendulum's θ̇ spans ±8, its cos and sin ±1).
+            policy observation so far) or ``"expert"`` (the expert's, which puts unseen states
+            many σ away; see `airl_wrappers.obs_scaling`). Validation mazes: 0.71 with
+            ``"none"``, 0.40 with ``"expert"``; ``"bounds"`` kept the mazes and gave Pendulum's
+            re-optimised reward 0.95 against 0.91 with ``"none"`` (seed 10).
         disc_updates: discriminator gradient steps per rollout; ``None`` derives them from
             ``disc_sample_ratio``, so that rollouts of any size get comparable training.
         disc_sample_ratio: with ``disc_updates=None``, policy samples (and as many expert
@@ -140,12 +133,10 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
             in, so a fresh learner found ending early worth it.
         absorbing_log_pi: the log π the discriminator gives the absorbing state's action, its
             logit being r_abs − log π. ``"zero"``: a single action (log π = 0). ``"mean"``: the
-            policy's mean log π over the live rows it draws that round, for both classes. A
-            live row's f absorbs log π's scale (several units per step for a wide Gaussian),
-            so with ``"zero"`` r_abs can sit far above g (Hopper, one seed: g −7.5 per step on
-            the expert's states, r_abs −0.42). Measured, ``"mean"`` did not help: Hopper (seed
-            10, 300k + 300k) re-optimised to 0.07 of the expert against 0.25 with ``"zero"``;
-            CartPole (seed 10) to 1.00 with "mean", as the defaults do on seeds 0–2.
+            policy's mean log π over the live rows it draws that round, for both classes, so
+            that r_abs is on the scale of g, which absorbs log π's scale (several units a step
+            for a wide Gaussian). Alone it did not help (Hopper, seed 10: 0.07 against 0.25
+            with "zero"); with ``absorbing_lr_scale=30`` it is part of Hopper's recipe.
         absorbing_lr_scale: r_abs's learning rate as a multiple of ``disc_lr``. Adam moves the
             one scalar by about its rate a step, so at 1 it trails g for tens of rounds. On
             Hopper with the expert's falls cut, 30 (with ``absorbing_log_pi="mean"``) made the
@@ -195,12 +186,12 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
             demonstrations = load_demonstrations(demonstrations)
         self.demonstrations = demonstrations
         self.state_only = state_only
-        self.entropy_weight = float(entropy_weight)
-        if not (np.isfinite(self.entropy_weight) and self.entropy_weight >= 0):
-            raise ValueError(
-                f"entropy_weight (α in f − α·log π) must be a finite number ≥ 0, got "
-                f"{entropy_weight}: a negative α rewards the policy for being certain"
-            )
+        self.entropy_weight = require_number(
+            "entropy_weight (α in f − α·log π)",
+            entropy_weight,
+            0,
+            why="a negative α rewards the policy for being certain",
+        )
         self.log_pi = one_of("log_pi", log_pi, ("clipped", "sampled"))
         self.policy_reward = one_of("policy_reward", policy_reward, ("f", "g"))
         self.discriminator = one_of("discriminator", discriminator, ("airl", "gail"))
@@ -220,11 +211,9 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
         self.absorbing = bool(absorbing)
         self.absorbing_weight = one_of("absorbing_weight", absorbing_weight, ("episode", "horizon"))
         self.absorbing_log_pi = one_of("absorbing_log_pi", absorbing_log_pi, ("zero", "mean"))
-        self.absorbing_lr_scale = float(absorbing_lr_scale)
-        if not (np.isfinite(self.absorbing_lr_scale) and self.absorbing_lr_scale > 0):
-            raise ValueError(
-                f"absorbing_lr_scale must be a finite number > 0, got {absorbing_lr_scale}"
-            )
+        self.absorbing_lr_scale = require_number(
+            "absorbing_lr_scale", absorbing_lr_scale, 0, above=True
+        )
         self.seed = seed
         self.save_reward_path = save_reward_path
         if save_reward_every is not None and (save_reward_every < 1 or save_reward_path is None):
@@ -271,15 +260,6 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
         if not self.uses_absorbing and self.expert["terminated"].any():
             self._warn_horizon()
         self._allocate()
-
-    def _check_fits(self, config: RewardNetConfig) -> None:
-        env = (obs_dim(self.obs_space), action_dim(self.act_space))
-        if (config.obs_dim, config.act_dim) != env:
-            raise ValueError(
-                f"the checkpoint's reward model was built for {config.obs_dim}-dimensional "
-                f"observations and {config.act_dim}-dimensional actions, and this env has "
-                f"{env[0]} and {env[1]}: resume it with the env it was trained on"
-            )
 
     # --- during the rollout --------------------------------------------------------------
     def _on_rollout_start(self) -> None:
@@ -331,36 +311,6 @@ class AIRLCallback(DiscriminatorRounds, RewardModelSetup, CallbackState, BaseCal
         if self.save_reward_every and self.n_rounds % self.save_reward_every == 0:
             assert self.save_reward_path is not None
             self.save_reward(snapshot_path(self.save_reward_path, self.n_rounds))
-
-    def relabel(self, rows: Rollout) -> np.ndarray:
-        """Replace the buffer's rewards by f − α·log π (or g − α·log π), plus the absorbing
-        state's γ·r_abs / (1 − γ) at true terminations, keep SB3's bootstrap at truncations,
-        and recompute returns and advantages. ``rows``: the buffer's rollout, in its order."""
-        assert self.reward_net is not None
-        buf = self.algo.rollout_buffer
-        obs, acts, next_obs, terminated = self._tensors(
-            rows, ("obs", "g_acts", "next_obs", "terminated")
-        )
-        with torch.no_grad():
-            if isinstance(self.reward_net, GAILNet):
-                learned = self.reward_net.logits(obs, acts)  # log D − log(1 − D)
-            elif self.policy_reward == "f":
-                learned = self.reward_net.f(obs, acts, next_obs, terminated)
-            else:
-                learned = self.reward_net.g(obs, acts)
-            tail = self.reward_net.absorbing_value().to(self.device)
-            learned = learned + terminated.to(learned.dtype) * tail
-        learned_np = learned.cpu().numpy().reshape(buf.rewards.shape)
-        # log π of the sampled action under the current policy, as SB3 stored it, by default
-        clipped = self._clipped_log_pi()
-        log_pi = self._log_pi(rows).cpu().numpy() if clipped else buf.log_probs
-        reward = learned_np - self.entropy_weight * log_pi.reshape(buf.rewards.shape)
-        # Never hand SB3 NaN advantages: it would train on them without a word.
-        require_finite(reward, f"round {self.n_rounds + 1}: the relabelled reward", DIVERGED)
-        bootstrap = buf.rewards - self.recorder.env_rewards
-        buf.rewards[:] = reward + bootstrap
-        recompute_advantages(buf, self.locals["values"], self.locals["dones"])
-        return reward
 
     def _on_training_end(self) -> None:
         if self.save_reward_path is not None:

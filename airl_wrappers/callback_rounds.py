@@ -11,31 +11,15 @@ from typing import Any
 import numpy as np
 import torch
 from gymnasium import spaces
-from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize
 
 from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
-from airl_wrappers.gae import gae_advantages
 from airl_wrappers.metrics import pearson
 from airl_wrappers.policy_log_prob import policy_log_prob, uses_clipped_log_pi
 from airl_wrappers.recorder import RolloutRecorder
 from airl_wrappers.replay import Rollout, RolloutReplay, draw
 from airl_wrappers.reward_net import GAILNet, RewardNet
-
-
-def recompute_advantages(buf: RolloutBuffer, last_values: torch.Tensor, dones: np.ndarray) -> None:
-    """SB3's ``compute_returns_and_advantage`` for the stock buffer, by the faster
-    `gae_advantages`; a buffer class with its own method (a subclass's) gets that method."""
-    own = type(buf).compute_returns_and_advantage is not RolloutBuffer.compute_returns_and_advantage
-    if own:
-        buf.compute_returns_and_advantage(last_values=last_values, dones=dones)
-        return
-    last = last_values.detach().cpu().numpy().reshape(-1)
-    buf.advantages[:] = gae_advantages(
-        buf.rewards, buf.values, buf.episode_starts, last, dones, buf.gamma, buf.gae_lambda
-    )
-    buf.returns = buf.advantages + buf.values
 
 
 class DiscriminatorRounds:

@@ -69,6 +69,15 @@ class RewardModelSetup:
         horizon = self.time_limit or round(1.0 / (1.0 - gamma))
         return np.maximum(horizon - np.asarray(lengths, np.float32), 1.0)
 
+    def _check_fits(self, config: RewardNetConfig) -> None:
+        env = (obs_dim(self.obs_space), action_dim(self.act_space))
+        if (config.obs_dim, config.act_dim) != env:
+            raise ValueError(
+                f"the checkpoint's reward model was built for {config.obs_dim}-dimensional "
+                f"observations and {config.act_dim}-dimensional actions, and this env has "
+                f"{env[0]} and {env[1]}: resume it with the env it was trained on"
+            )
+
     def _new_config(self) -> RewardNetConfig:
         gamma = float(self.model.gamma if self.gamma is None else self.gamma)
         if self.absorbing and not gamma < 1.0:

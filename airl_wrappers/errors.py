@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import TypeVar
 
@@ -34,6 +35,19 @@ def one_of(name: str, value: Choice, choices: Sequence[str]) -> Choice:
         spelled = " or ".join(f'"{c}"' for c in choices)
         raise ValueError(f"{name} must be {spelled}, got {value!r}")
     return value
+
+
+def require_number(
+    name: str, value: float, low: float, *, above: bool = False, why: str = ""
+) -> float:
+    """``float(value)`` if it is finite and at least ``low`` (above it with ``above``), else a
+    ValueError naming the option, the bound and ``why`` the bound is there."""
+    number = float(value)
+    if not (math.isfinite(number) and (number > low if above else number >= low)):
+        bound = f"> {low:g}" if above else f"≥ {low:g}"
+        reason = f": {why}" if why else ""
+        raise ValueError(f"{name} must be a finite number {bound}, got {value}{reason}")
+    return number
 
 
 def require_finite(values: object, what: str, fix: str) -> None:

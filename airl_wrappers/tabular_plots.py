@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from airl_wrappers.tabular import FloatArray
+from airl_wrappers.tabular_mdp import FloatArray
 
 
 def derived_paths(path: str | Path) -> tuple[Path, Path]:

@@ -52,6 +52,7 @@ UNITS: dict[str, tuple[str, ...]] = {
     # mutant) and test_resume.py (10 s set-ups) are left out, so these scores are lower bounds.
     "callback": CALLBACK_TESTS,
     "callback_rounds": CALLBACK_TESTS,
+    "callback_relabel": (*CALLBACK_TESTS, "tests/test_gae.py"),
     "callback_setup": CALLBACK_TESTS,
 }
 

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from airl_wrappers import tabular as tb
+from airl_wrappers import tabular_mdp as tm
 
 
 def parse_args() -> argparse.Namespace:
@@ -61,13 +62,13 @@ def run_seed(seed: int, args: argparse.Namespace) -> dict[str, Any]:
     # 1. The training MDP and its MaxEnt-optimal expert (entropy weight 1, as AIRL assumes).
     #    The test dynamics T' are drawn right away, from the same generator, so that they do not
     #    depend on whether demonstrations are sampled below.
-    mdp = tb.random_mdp(n_s, n_a, args.gamma, args.sparsity, seed=rng)
-    test = dataclasses.replace(mdp, transitions=tb.random_transitions(n_s, n_a, args.sparsity, rng))
-    expert = tb.soft_value_iteration(mdp.transitions, mdp.reward, mdp.gamma).policy
+    mdp = tm.random_mdp(n_s, n_a, args.gamma, args.sparsity, seed=rng)
+    test = dataclasses.replace(mdp, transitions=tm.random_transitions(n_s, n_a, args.sparsity, rng))
+    expert = tm.soft_value_iteration(mdp.transitions, mdp.reward, mdp.gamma).policy
     if args.demos > 0:
-        demos = tb.sample_transition_weights(mdp, expert, args.demos, args.demo_horizon, rng)
+        demos = tm.sample_transition_weights(mdp, expert, args.demos, args.demo_horizon, rng)
     else:
-        demos = tb.transition_weights(mdp, expert, horizon)  # visitation(s, a) * T(s'|s, a)
+        demos = tm.transition_weights(mdp, expert, horizon)  # visitation(s, a) * T(s'|s, a)
 
     # 2. AIRL with a state-only and a state-action reward; the true reward is never shown.
     learned = {}
@@ -78,13 +79,13 @@ def run_seed(seed: int, args: argparse.Namespace) -> dict[str, Any]:
     # 3. Transfer: optimise each reward under T' (same true reward and start state) and score
     #    its true return between the uniform policy (0) and soft VI on the true reward (1).
     uniform = np.full((n_s, n_a), 1.0 / n_a)
-    r_uniform = tb.expected_return(test, uniform)
-    optimal = tb.soft_value_iteration(test.transitions, test.reward, test.gamma).policy
-    r_optimal = tb.expected_return(test, optimal)
+    r_uniform = tm.expected_return(test, uniform)
+    optimal = tm.soft_value_iteration(test.transitions, test.reward, test.gamma).policy
+    r_optimal = tm.expected_return(test, optimal)
 
     def transfer(reward: tb.FloatArray) -> float:
-        policy = tb.soft_value_iteration(test.transitions, reward, test.gamma).policy
-        return tb.normalised_score(tb.expected_return(test, policy), r_uniform, r_optimal)
+        policy = tm.soft_value_iteration(test.transitions, reward, test.gamma).policy
+        return tb.normalised_score(tm.expected_return(test, policy), r_uniform, r_optimal)
 
     curves = {
         "ground truth": tb.transfer_curve(test, test.reward, args.vi_steps),

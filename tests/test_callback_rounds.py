@@ -12,7 +12,7 @@ from gymnasium import spaces
 from stable_baselines3.common.buffers import RolloutBuffer
 
 from airl_wrappers import AIRLCallback, Demonstrations
-from airl_wrappers.callback_rounds import recompute_advantages
+from airl_wrappers.callback_relabel import recompute_advantages
 from airl_wrappers.reward_net import RewardNet
 from tests.test_callback import learn
 from tests.test_callback_options import pendulum_trpo

@@ -8,7 +8,7 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.buffers import RolloutBuffer
 
-from airl_wrappers.callback_rounds import recompute_advantages
+from airl_wrappers.callback_relabel import recompute_advantages
 from airl_wrappers.gae import gae_advantages
 
 

@@ -497,7 +497,7 @@ def spaces_of(env_id: str) -> tuple[Any, Any]:
 def test_a_negative_or_nan_entropy_weight_is_refused(
     pendulum_demos: Demonstrations, alpha: float
 ) -> None:
-    with pytest.raises(ValueError, match="entropy_weight"):
+    with pytest.raises(ValueError, match="entropy_weight.*for being certain"):
         AIRLCallback(pendulum_demos, entropy_weight=alpha)
 
 
