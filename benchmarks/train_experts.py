@@ -34,6 +34,8 @@ import airl_wrappers.envs  # noqa: F401  (registers our envs)
 from airl_wrappers import Demonstrations, collect_demonstrations
 from airl_wrappers._io import atomic_write_bytes
 from airl_wrappers.data import DEMOS_DIR, MANIFEST, demo_file_name
+from airl_wrappers.data.cache import EXPERTS_DIR, roll_out_expert
+from airl_wrappers.expert_policy import GaussianExpert
 from benchmarks.entropy_bonus import EntropyBonus
 from benchmarks.expert_configs import EXPERTS, ExpertConfig
 
@@ -146,6 +148,13 @@ def main(argv: list[str] | None = None) -> None:
         action="store_true",
         help="record sampled actions, as a soft-optimal (MaxEnt) expert acts",
     )
+    parser.add_argument(
+        "--ship-expert",
+        action="store_true",
+        help="ship the expert's actor (data/experts/) instead of its demonstrations: they are "
+        "generated on first use into a local cache, for sets too large to ship; implies "
+        "--stochastic",
+    )
     parser.add_argument("--workdir", type=Path, default=Path("runs/experts"))
     parser.add_argument("--out", type=Path, default=DEMOS_DIR)
     args = parser.parse_args(argv)
@@ -164,27 +173,40 @@ def main(argv: list[str] | None = None) -> None:
     args.workdir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)  # small networks: one thread avoids oversubscribing the machine
     model = train(args.env, cfg, args.seed, args.workdir, args.chunks)
-    torch.manual_seed(args.seed + 1000)  # sampled actions: the same demos from the same expert
-    demos = collect_demonstrations(
-        model,
-        gym.make(args.env),
-        cfg.n_episodes,
-        deterministic=not args.stochastic,
-        seed=args.seed + 1000,
-        progress_bar=True,
-    )
-    if cfg.float32_obs:
-        episodes = [replace(ep, obs=ep.obs.astype(np.float32)) for ep in demos.episodes]
-        demos = Demonstrations(episodes, demos.metadata)
-    demos.metadata.update({"expert_algo": cfg.algo, "expert_steps": cfg.steps})
-    demos.metadata["stochastic_actions"] = args.stochastic
-    path = demos.save(args.out / demo_file_name(args.env))
+    args.stochastic |= args.ship_expert
+    if args.ship_expert:  # the set the cache will generate, from the same file and seed
+        sb3_model, vec_normalize = (
+            (model.model, model.vec_normalize) if cfg.normalize else (model, None)
+        )
+        experts_dir = args.out.parent / EXPERTS_DIR.name
+        expert_file = experts_dir / demo_file_name(args.env)
+        GaussianExpert.from_sb3(sb3_model, vec_normalize).save(expert_file)
+        demos = roll_out_expert(
+            args.env, expert_file, cfg.n_episodes, args.seed + 1000, cfg.float32_obs
+        )
+        path = expert_file
+    else:
+        torch.manual_seed(args.seed + 1000)  # sampled actions: the same demos from the same expert
+        demos = collect_demonstrations(
+            model,
+            gym.make(args.env),
+            cfg.n_episodes,
+            deterministic=not args.stochastic,
+            seed=args.seed + 1000,
+            progress_bar=True,
+        )
+        if cfg.float32_obs:
+            episodes = [replace(ep, obs=ep.obs.astype(np.float32)) for ep in demos.episodes]
+            demos = Demonstrations(episodes, demos.metadata)
+        demos.metadata.update({"expert_algo": cfg.algo, "expert_steps": cfg.steps})
+        demos.metadata["stochastic_actions"] = args.stochastic
+        path = demos.save(args.out / demo_file_name(args.env))
     returns = demos.returns()
     rand_mean, rand_std = random_return(args.env, 20, args.seed + 2000)
     manifest_path = args.out / MANIFEST.name
     manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
     manifest[args.env] = {
-        "file": path.name,
+        ("expert_file" if args.ship_expert else "file"): path.name,
         "expert_algo": cfg.algo,
         "expert_steps": cfg.steps,
         "expert_hyperparams": json.loads(json.dumps(cfg.hyperparams, default=str)),
@@ -194,6 +216,7 @@ def main(argv: list[str] | None = None) -> None:
         "stochastic_actions": args.stochastic,
         "n_envs": cfg.n_envs,
         "seed": args.seed,
+        "demo_seed": args.seed + 1000,  # of the recorded episodes, and of the cache's roll-out
         "episodes": len(demos),
         "transitions": demos.n_transitions,
         "demo_return_mean": float(returns.mean()),
@@ -204,7 +227,7 @@ def main(argv: list[str] | None = None) -> None:
         + (f" --steps {args.steps}" if args.steps else "")
         + (f" --episodes {args.episodes}" if args.episodes else "")
         + (f" --algo {args.algo}" if args.algo else "")
-        + (" --stochastic" if args.stochastic else ""),
+        + (" --ship-expert" if args.ship_expert else " --stochastic" if args.stochastic else ""),
         "versions": {
             p: version(p)
             for p in (

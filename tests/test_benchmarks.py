@@ -449,6 +449,27 @@ def test_train_experts_other_algo_and_sampled_demos_reproduce(tmp_path: Path) ->
     assert load_demonstrations(demos).metadata["deterministic"] is False
 
 
+def test_train_experts_ship_expert_writes_the_actor_and_the_return_the_cache_reproduces(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    out = tmp_path / "data" / "demos"
+    argv = ["--env", "Pendulum-v1", "--algo", "trpo", "--steps", "256", "--episodes", "2"]
+    argv += ["--chunks", "1"]
+    argv += ["--ship-expert", "--workdir", str(tmp_path / "w"), "--out", str(out)]
+    train_experts.main(argv)
+    entry = json.loads((out / "manifest.json").read_text())["Pendulum-v1"]
+    assert "file" not in entry and entry["expert_file"] == "Pendulum-v1.npz"
+    assert entry["stochastic_actions"] is True and entry["command"].endswith("--ship-expert")
+    assert not (out / "Pendulum-v1.npz").exists()  # no demonstrations shipped
+    # the package's cache, pointed at these files, regenerates the recorded set
+    from airl_wrappers.data import cache
+
+    monkeypatch.setattr(cache, "EXPERTS_DIR", tmp_path / "data" / "experts")
+    monkeypatch.setenv("AIRL_WRAPPERS_CACHE", str(tmp_path / "cache"))
+    returns = Demonstrations.load(cache.generated_demos("Pendulum-v1", entry)).returns()
+    assert returns.mean() == entry["demo_return_mean"] and len(returns) == 2
+
+
 class _Stop(Exception):
     """Raised by a stand-in for train_phase once it has seen the phase it was given."""
 

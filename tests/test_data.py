@@ -2,12 +2,19 @@
 
 from __future__ import annotations
 
-import gymnasium as gym
-import pytest
+from pathlib import Path
 
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3 import PPO
+
+import airl_wrappers.data
 import airl_wrappers.envs  # noqa: F401  (registers our env ids)
-from airl_wrappers import Demonstrations
-from airl_wrappers.data import demos_path, manifest
+from airl_wrappers import Demonstrations, DemonstrationsError
+from airl_wrappers.data import cache, demos_path, manifest
+from airl_wrappers.data.cache import roll_out_expert
+from airl_wrappers.expert_policy import GaussianExpert
 
 ENTRIES = manifest()
 
@@ -33,3 +40,44 @@ def test_manifest_matches_the_demonstrations(env_id: str) -> None:
 def test_unknown_env_names_what_is_shipped() -> None:
     with pytest.raises(FileNotFoundError, match="shipped: .*Pendulum-v1"):
         demos_path("NoSuchEnv-v0")
+
+
+def test_an_expert_shipped_instead_of_demonstrations_generates_them_once(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    env_id = "MountainCarContinuous-v0"  # nothing shipped for it
+    experts = tmp_path / "experts"
+    experts.mkdir()
+    model = PPO("MlpPolicy", gym.make(env_id), seed=0)
+    expert_file = GaussianExpert.from_sb3(model).save(experts / "car.npz")
+    reference = roll_out_expert(env_id, expert_file, 2, seed=5)
+    returns = reference.returns()
+    entry = {"expert_file": "car.npz", "demo_seed": 5, "episodes": 2}
+    entry |= {"demo_return_mean": returns.mean(), "demo_return_std": returns.std()}
+    monkeypatch.setattr(airl_wrappers.data, "manifest", lambda: {env_id: entry})
+    monkeypatch.setattr(cache, "EXPERTS_DIR", experts)
+    monkeypatch.setenv("AIRL_WRAPPERS_CACHE", str(tmp_path / "cache"))
+    path = demos_path(env_id)
+    assert (
+        path.parent == tmp_path / "cache"
+        and "generating 2 demonstrations" in capsys.readouterr().err
+    )
+    demos = Demonstrations.load(path)
+    np.testing.assert_array_equal(demos.returns(), returns)  # the seed fixes every episode
+    assert all(ep.acts.std() > 0 for ep in demos.episodes)  # sampled, not the mean action
+    stamp = path.stat().st_mtime_ns
+    assert demos_path(env_id) == path and capsys.readouterr().err == ""  # once
+    assert path.stat().st_mtime_ns == stamp
+    # a set that does not return what the manifest recorded is refused, naming the cause
+    entry["demo_return_mean"] = returns.mean() + 1000
+    with pytest.raises(DemonstrationsError, match="simulator differs"):
+        demos_path(env_id)
+    # another expert gets another cache file, never the old set
+    GaussianExpert.from_sb3(PPO("MlpPolicy", gym.make(env_id), seed=1)).save(expert_file)
+    entry["demo_return_mean"] = roll_out_expert(env_id, expert_file, 2, seed=5).returns().mean()
+    assert demos_path(env_id) != path
+    expert_file.unlink()
+    with pytest.raises(
+        DemonstrationsError, match="car.npz for MountainCarContinuous-v0, and it is missing"
+    ):
+        demos_path(env_id)

@@ -1,4 +1,6 @@
-"""Expert demonstrations shipped with the package, made by ``benchmarks/train_experts.py``."""
+"""Expert demonstrations shipped with the package, made by ``benchmarks/train_experts.py``:
+as files, or (where a set is too large to ship) as an expert that generates them on first use
+(`airl_wrappers.data.cache`)."""
 
 from __future__ import annotations
 
@@ -24,8 +26,16 @@ def manifest() -> dict[str, Any]:
 
 
 def demos_path(env_id: str) -> Path:
-    """Path of the shipped demonstrations for ``env_id``; a clear error lists what exists."""
+    """Path of the shipped demonstrations for ``env_id``; a clear error lists what exists.
+
+    Where the package ships the env's expert instead of its demonstrations, they are generated
+    once into a local cache (see `airl_wrappers.data.cache`) and that file is returned."""
     path = DEMOS_DIR / demo_file_name(env_id)
+    entry = manifest().get(env_id, {})
+    if not path.is_file() and "expert_file" in entry:
+        from airl_wrappers.data.cache import generated_demos
+
+        return generated_demos(env_id, entry)
     if not path.is_file():
         shipped = sorted(manifest()) or ["none"]
         raise FileNotFoundError(
