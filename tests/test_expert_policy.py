@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import gymnasium as gym
@@ -74,14 +75,38 @@ def test_sampled_actions_are_seeded_and_gaussian() -> None:
     np.testing.assert_array_equal(expert.predict(obs)[0], [1.0, -1.0])  # deterministic: μ
 
 
+def test_sac_actor_is_a_squashed_gaussian_like_sb3s(tmp_path: Path) -> None:
+    from stable_baselines3 import SAC
+
+    venv = VecNormalize(make_vec_env("Pendulum-v1", n_envs=1, seed=0))
+    venv.obs_rms.mean, venv.obs_rms.var = np.array([0.1, -0.2, 1.0]), np.array([0.5, 0.3, 4.0])
+    model = SAC("MlpPolicy", venv, seed=0, policy_kwargs={"net_arch": [32, 32]})
+    with torch.no_grad():
+        model.actor.mu.bias.fill_(3.0)  # push some means past the tanh's linear part
+    expert = GaussianExpert.load(GaussianExpert.from_sb3(model, venv).save(tmp_path / "sac.npz"))
+    raw = np.array([[0.6, -0.8, 3.0], [1.0, 0.0, -7.5], [-0.3, 0.95, 0.4]], dtype=np.float32)
+    sb3_action, _ = model.predict(venv.normalize_obs(raw), deterministic=True)  # in the bounds
+    np.testing.assert_allclose(expert.predict(raw)[0], sb3_action, atol=1e-5)
+    with torch.no_grad():
+        _, log_std, _ = model.actor.get_action_dist_params(torch.as_tensor(venv.normalize_obs(raw)))
+    # sampled: tanh of N(u, σ²) scaled to ±2, σ from the state-dependent layer
+    expert.seed(3)
+    samples = np.array([expert.predict(raw[:1], deterministic=False)[0][0] for _ in range(20_000)])
+    u = np.arctanh(np.clip(samples[:, 0] / 2.0, -1 + 1e-7, 1 - 1e-7))
+    assert np.abs(samples).max() <= 2.0
+    mean_u = np.arctanh(sb3_action[0, 0] / 2.0)
+    assert u.mean() == pytest.approx(mean_u, abs=0.03)
+    assert u.std() == pytest.approx(math.exp(log_std[0, 0].item()), rel=0.03)
+
+
 def test_other_files_and_policies_get_a_clear_error(tmp_path: Path) -> None:
     np.savez(tmp_path / "other.npz", x=np.zeros(3))
     with pytest.raises(DemonstrationsError, match="not an expert written by GaussianExpert"):
         GaussianExpert.load(tmp_path / "other.npz")
     with pytest.raises(ValueError, match="activation must be one of"):
         GaussianExpert([], "Sigmoid", np.zeros(1))
-    from stable_baselines3 import SAC
+    from stable_baselines3 import DQN
 
-    sac = SAC("MlpPolicy", gym.make("Pendulum-v1"), seed=0)
+    dqn = DQN("MlpPolicy", gym.make("CartPole-v1"), seed=0)
     with pytest.raises(ValueError, match="not a Gaussian MlpPolicy"):
-        GaussianExpert.from_sb3(sac)
+        GaussianExpert.from_sb3(dqn)

@@ -93,7 +93,9 @@ def generated_demos(env_id: str, entry: dict[str, Any]) -> Path:
             file=sys.stderr,
         )
         float32_obs = entry.get("obs_dtype") == "float32"
-        demos = roll_out_expert(env_id, expert_file, entry["episodes"], entry["demo_seed"], float32_obs)
+        demos = roll_out_expert(
+            env_id, expert_file, entry["episodes"], entry["demo_seed"], float32_obs
+        )
         path.parent.mkdir(parents=True, exist_ok=True)
         demos.save(path)
     check_generated(path, entry)
