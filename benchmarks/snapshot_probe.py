@@ -96,6 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--learner", type=Path, help="a trained phase's directory (model.zip)")
     parser.add_argument("--learner-algo", default="trpo", choices=sorted(LEARNERS))
     parser.add_argument("--out", type=Path, help="also write the rows to this CSV")
+    parser.add_argument("--plot", type=Path, help="also draw r and mean g against the round")
     args = parser.parse_args(argv)
     demos = load_demonstrations(args.demos or demos_path(args.expert_env or args.env))
     if any(ep.rewards is None for ep in demos.episodes):
@@ -121,7 +122,36 @@ def main(argv: list[str] | None = None) -> int:
             writer = csv.DictWriter(handle, fields)
             writer.writeheader()
             writer.writerows(rows)
+    if args.plot is not None:
+        plot_rows([row for row in rows if row["round"] != "final"], args.plot)
     return 0
+
+
+def plot_rows(rows: list[dict[str, Any]], path: Path) -> None:
+    """Two panels against the snapshot's round: Pearson's r, and the mean g of each state set."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rounds = [row["round"] for row in rows]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8))
+    left.plot(rounds, [r["pearson_pooled"] for r in rows], "o-", label="expert + random states")
+    left.plot(rounds, [r["pearson_random"] for r in rows], "s-", label="random states only")
+    left.axhline(0, color="grey", lw=0.8)
+    left.set(xlabel="round (snapshot)", ylabel="Pearson r(g, true reward)", title="g's ranking")
+    for key, label in (("g_expert", "expert"), ("g_random", "random"), ("g_learner", "learner")):
+        if key in rows[0]:
+            right.plot(rounds, [r[key] for r in rows], "o-", label=f"{label} states")
+    right.set(xlabel="round (snapshot)", ylabel="mean g", title="g's level")
+    for ax in (left, right):
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    print(f"figure -> {path}")
 
 
 if __name__ == "__main__":

@@ -656,7 +656,9 @@ def test_snapshot_probe_compares_g_with_the_true_reward_on_expert_and_random_sta
     out = tmp_path / "probe.csv"
     argv = [str(final), str(early), "--env", "Pendulum-v1", "--demos", str(demos)]
     argv += ["--episodes", "2", "--learner", str(learner), "--out", str(out)]
+    argv += ["--plot", str(tmp_path / "probe.png")]
     assert snapshot_probe.main(argv) == 0
+    assert (tmp_path / "probe.png").stat().st_size > 0
     assert "learner" in capsys.readouterr().out
     rows = list(csv.DictReader(out.open()))
     assert [row["round"] for row in rows] == ["2", "final"]  # snapshots first, by round
