@@ -142,6 +142,16 @@ def cmd_collect(args: argparse.Namespace) -> int:
     return 0
 
 
+def _snapshots(args: argparse.Namespace) -> dict[str, Any]:
+    """AIRLCallback's snapshot arguments for ``--save-reward-every`` (none without it)."""
+    if not args.save_reward_every:
+        return {}
+    return {
+        "save_reward_every": args.save_reward_every,
+        "save_reward_path": args.out / "reward.airl",
+    }
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     algo_kwargs = _json_dict(args.algo_kwargs, "--algo-kwargs")
     airl_kwargs = _json_dict(args.airl_kwargs, "--airl-kwargs")
@@ -150,8 +160,10 @@ def cmd_train(args: argparse.Namespace) -> int:
             _existing(args.demos, "demonstrations file"),
             state_only=args.state_only,
             entropy_weight=args.entropy_weight,
-            policy_reward=args.policy_reward,
             seed=args.seed,
+            # the package's default unless given, so the CLI and AIRLCallback(demos) agree
+            **({"policy_reward": args.policy_reward} if args.policy_reward else {}),
+            **_snapshots(args),
             **airl_kwargs,
         )
     except TypeError as exc:  # an unknown --airl-kwargs entry

@@ -105,8 +105,14 @@ def build_parser(
     p.add_argument(
         "--policy-reward",
         choices=("f", "g"),
-        default="f",
-        help="policy reward f − α·log π (Alg. 1) or g − α·log π" + DEFAULT,
+        help="policy reward f − α·log π (Alg. 1) or g − α·log π (default: AIRLCallback's, g)",
+    )
+    p.add_argument(
+        "--save-reward-every",
+        type=positive_int,
+        metavar="N",
+        help="also save the reward every N rounds (reward-roundNNNNN.airl in --out): an early "
+        "one can re-optimise better (docs/faq.md)",
     )
     p.add_argument(
         "--airl-kwargs",

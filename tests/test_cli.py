@@ -69,7 +69,17 @@ def one_torch_thread() -> Iterator[None]:
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("cli") / "airl"
-    args = ["train", ENV, str(demos_path(ENV)), *TINY, "--policy-reward", "g", "--out", str(out)]
+    # no --policy-reward: the CLI takes AIRLCallback's default
+    args = [
+        "train",
+        ENV,
+        str(demos_path(ENV)),
+        *TINY,
+        "--save-reward-every",
+        "2",
+        "--out",
+        str(out),
+    ]
     assert main(args) == 0
     return out
 
@@ -110,6 +120,9 @@ def test_train_writes_reward_policy_and_progress(trained: Path) -> None:
     reward = load_reward(trained / "reward.airl")
     assert reward.state_only and reward.metadata["extra"]["policy_reward"] == "g"
     assert reward.metadata["extra"]["rounds"] == 4  # one per 64-step rollout
+    snapshots = sorted(p.name for p in trained.glob("reward-round*.airl"))
+    assert snapshots == ["reward-round00002.airl", "reward-round00004.airl"]
+    assert load_reward(trained / snapshots[0]).metadata["extra"]["rounds"] == 2
     obs = Demonstrations.load(demos_path(ENV)).episodes[0].obs
     assert np.isfinite(reward(obs)).all()
     rows = read_csv(trained / "progress.csv")
