@@ -185,6 +185,8 @@ def main(argv: list[str] | None = None) -> None:
             args.env, expert_file, cfg.n_episodes, args.seed + 1000, cfg.float32_obs
         )
         path = expert_file
+        # a shipped set would shadow the expert (demos_path prefers files): it goes
+        (args.out / demo_file_name(args.env)).unlink(missing_ok=True)
     else:
         torch.manual_seed(args.seed + 1000)  # sampled actions: the same demos from the same expert
         demos = collect_demonstrations(

@@ -456,11 +456,13 @@ def test_train_experts_ship_expert_writes_the_actor_and_the_return_the_cache_rep
     argv = ["--env", "Pendulum-v1", "--algo", "trpo", "--steps", "256", "--episodes", "2"]
     argv += ["--chunks", "1"]
     argv += ["--ship-expert", "--workdir", str(tmp_path / "w"), "--out", str(out)]
+    out.mkdir(parents=True)
+    (out / "Pendulum-v1.npz").write_bytes(b"an older shipped set")
     train_experts.main(argv)
     entry = json.loads((out / "manifest.json").read_text())["Pendulum-v1"]
     assert "file" not in entry and entry["expert_file"] == "Pendulum-v1.npz"
     assert entry["stochastic_actions"] is True and entry["command"].endswith("--ship-expert")
-    assert not (out / "Pendulum-v1.npz").exists()  # no demonstrations shipped
+    assert not (out / "Pendulum-v1.npz").exists()  # no set shipped to shadow the expert
     # the package's cache, pointed at these files, regenerates the recorded set
     from airl_wrappers.data import cache
 
