@@ -31,10 +31,10 @@ from stable_baselines3.common.vec_env import VecNormalize
 from tqdm.auto import tqdm
 
 import airl_wrappers.envs  # noqa: F401  (registers our envs)
-from airl_wrappers import Demonstrations, collect_demonstrations
+from airl_wrappers import collect_demonstrations
 from airl_wrappers._io import atomic_write_bytes
 from airl_wrappers.data import DEMOS_DIR, MANIFEST, demo_file_name
-from airl_wrappers.data.cache import EXPERTS_DIR, roll_out_expert
+from airl_wrappers.data.cache import EXPERTS_DIR, roll_out_expert, with_float32_obs
 from airl_wrappers.expert_policy import GaussianExpert
 from benchmarks.entropy_bonus import EntropyBonus
 from benchmarks.expert_configs import EXPERTS, ExpertConfig
@@ -198,8 +198,7 @@ def main(argv: list[str] | None = None) -> None:
             progress_bar=True,
         )
         if cfg.float32_obs:
-            episodes = [replace(ep, obs=ep.obs.astype(np.float32)) for ep in demos.episodes]
-            demos = Demonstrations(episodes, demos.metadata)
+            demos = with_float32_obs(demos)
         demos.metadata.update({"expert_algo": cfg.algo, "expert_steps": cfg.steps})
         demos.metadata["stochastic_actions"] = args.stochastic
         path = demos.save(args.out / demo_file_name(args.env))

@@ -55,6 +55,12 @@ def check_generated(path: Path, entry: dict[str, Any]) -> None:
         )
 
 
+def with_float32_obs(demos: Demonstrations) -> Demonstrations:
+    """The same episodes with float32 observations: half the size of a MuJoCo env's float64."""
+    episodes = [replace(ep, obs=ep.obs.astype(np.float32)) for ep in demos.episodes]
+    return Demonstrations(episodes, demos.metadata)
+
+
 def roll_out_expert(
     env_id: str, expert_file: Path, episodes: int, seed: int, float32_obs: bool = False
 ) -> Demonstrations:
@@ -71,8 +77,7 @@ def roll_out_expert(
         expert, gym.make(env_id), episodes, deterministic=False, seed=seed
     )
     if float32_obs:
-        episodes_ = [replace(ep, obs=ep.obs.astype(np.float32)) for ep in demos.episodes]
-        demos = Demonstrations(episodes_, demos.metadata)
+        demos = with_float32_obs(demos)
     demos.metadata |= {"expert_file": expert_file.name, "generated": True}
     return demos
 
