@@ -141,9 +141,9 @@ class GaussianExpert:
     def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, None]:
         """Like SB3's ``predict``: the deterministic action, or a sample of π(·|s); unclipped,
         as SB3 returns it (a squashed sample lies within the bounds)."""
-        latent, mean = self._head(obs)
         if deterministic:
-            return self._to_bounds(mean).astype(np.float32), None
+            return self.mean_action(obs).astype(np.float32), None
+        latent, mean = self._head(obs)
         if isinstance(self.log_std, tuple):
             w, b = self.log_std
             log_std = np.clip(latent @ w + b, *SAC_LOG_STD_RANGE)
