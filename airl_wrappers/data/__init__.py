@@ -31,17 +31,17 @@ def demos_path(env_id: str) -> Path:
     Where the package ships the env's expert instead of its demonstrations, they are generated
     once into a local cache (see `airl_wrappers.data.cache`) and that file is returned."""
     path = DEMOS_DIR / demo_file_name(env_id)
-    entry = manifest().get(env_id, {})
-    if not path.is_file() and "expert_file" in entry:
+    if path.is_file():
+        return path
+    entries = manifest()  # read only where no file is shipped
+    if "expert_file" in entries.get(env_id, {}):
         from airl_wrappers.data.cache import generated_demos
 
-        return generated_demos(env_id, entry)
-    if not path.is_file():
-        shipped = sorted(manifest()) or ["none"]
-        raise FileNotFoundError(
-            f"no shipped demonstrations for {env_id!r}; shipped: {', '.join(shipped)}. "
-            f"Record your own from a trained SB3 expert: airl-wrappers collect EXPERT.zip "
-            f"{env_id} --algo ALGO --out demos.npz (or airl_wrappers.collect_demonstrations), "
-            "and pass that file instead"
-        )
-    return path
+        return generated_demos(env_id, entries[env_id])
+    shipped = sorted(entries) or ["none"]
+    raise FileNotFoundError(
+        f"no shipped demonstrations for {env_id!r}; shipped: {', '.join(shipped)}. "
+        f"Record your own from a trained SB3 expert: airl-wrappers collect EXPERT.zip "
+        f"{env_id} --algo ALGO --out demos.npz (or airl_wrappers.collect_demonstrations), "
+        "and pass that file instead"
+    )
