@@ -30,6 +30,7 @@ import numpy as np
 import airl_wrappers.envs  # noqa: F401  (registers our envs)
 from airl_wrappers import load_demonstrations, load_reward
 from airl_wrappers.data import demos_path
+from airl_wrappers.metrics import pearson
 from benchmarks.common import LEARNERS, RandomPolicy, load_finished, positive_int
 
 FIELDS = ("round", "pearson_pooled", "pearson_random", "gap", "g_expert", "g_random", "g_std")
@@ -58,10 +59,6 @@ def round_of(path: Path) -> int:
     """The snapshot's round from its name; the final reward (no number) sorts last."""
     found = re.search(r"round(\d+)", path.name)
     return int(found.group(1)) if found else sys.maxsize
-
-
-def pearson(x: np.ndarray, y: np.ndarray) -> float:
-    return float(np.corrcoef(x, y)[0, 1]) if np.std(x) > 0 and np.std(y) > 0 else float("nan")
 
 
 def probe(path: Path, expert: States, rand: States, learner: States | None) -> dict[str, Any]:
