@@ -219,9 +219,10 @@ def with_n_steps(trpo: dict[str, Any], n_steps: int | None, n_envs: int) -> dict
     }
 
 
-def no_demos_message(err: Exception, env_id: str) -> str:
+def no_demos_message(err: Exception, env_id: str, sampled: bool = False) -> str:
     """demos_path's error, plus how this checkout makes the demonstrations it lacks."""
-    return f"{err}; in this checkout: python -m benchmarks.train_experts --env {env_id}"
+    key = env_id + (":sampled --stochastic" if sampled else "")
+    return f"{err}; in this checkout: python -m benchmarks.train_experts --env {key}"
 
 
 def write_json(path: Path, data: Any) -> Path:

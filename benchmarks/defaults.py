@@ -22,7 +22,7 @@ from typing import Any
 
 import torch
 
-from airl_wrappers.data import demos_path, manifest
+from airl_wrappers.data import demos_key, demos_path, manifest
 from benchmarks.common import (
     ZOO_PPO,
     Phase,
@@ -76,6 +76,12 @@ def main(argv: list[str] | None = None) -> int:
         type=json.loads,
         help="JSON: the learner's settings to change in the AIRL phase only",
     )
+    parser.add_argument(
+        "--sampled-demos",
+        action="store_true",
+        help="the env's shipped set of sampled actions (ENV:sampled), and its return as the "
+        "expert's, where the default set is deterministic",
+    )
     add_reopt_round(parser)
     add_common_flags(parser)
     args = parser.parse_args(argv)
@@ -85,7 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     args.reopt_algo = args.reopt_algo or args.algo
     if args.reopt_entropy_weight and args.reopt_algo == "sac":
         parser.error("--reopt-entropy-weight is for on-policy learners; SAC has its own entropy")
-    demos, ref = demos_path(args.env), manifest()[args.env]
+    demos = demos_path(args.env, args.sampled_demos)
+    ref = manifest()[demos_key(args.env, args.sampled_demos)]
     torch.set_num_threads(args.threads)
     # Flags given override a package default (and are part of the settings); none is the point.
     overrides = override_kwargs(args)
@@ -100,6 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     settings |= {"algo": args.algo} if args.algo != "trpo" else {}
     settings |= {"reopt_algo": args.reopt_algo} if args.reopt_algo != args.algo else {}
     settings |= {"reopt_steps": args.reopt_steps} if args.reopt_steps else {}
+    settings |= {"demos": demos_key(args.env, True)} if args.sampled_demos else {}
     alpha = args.reopt_entropy_weight
     settings |= {"reopt_entropy_weight": alpha} if alpha else {}
     irl_kwargs = args.irl_learner_kwargs or {}
@@ -112,6 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     tag += f"_{args.algo}" if args.algo != "trpo" else ""
     tag += f"_reopt-{args.reopt_algo}" if args.reopt_algo != args.algo else ""
     tag += f"_reopt-steps{args.reopt_steps}" if args.reopt_steps else ""
+    tag += "_sampled" if args.sampled_demos else ""
     tag += f"_reopt-entropy{alpha}" if alpha else ""
     tag += "".join(f"_irl-{k}{v}" for k, v in irl_kwargs.items())
     grid = Grid(args.workdir, name, settings, name + tag)

@@ -57,9 +57,19 @@ ZOO_TRPO_LOCOMOTION: dict[str, Any] = {
 EXPERTS: dict[str, ExpertConfig] = {
     # rl-zoo3's SAC settings: near-optimal swing-ups from every start in 20k steps.
     "Pendulum-v1": ExpertConfig("sac", 20_000, 1, {"learning_rate": 1e-3}),
-    # Fewer episodes where observations are wide: the shipped demos stay under 30 MB.
-    "HalfCheetah-v5": ExpertConfig("ppo", 1_000_000, 1, MUJOCO_PPO, 25, normalize=True),
-    "Ant-v5": ExpertConfig("ppo", 1_000_000, 1, MUJOCO_PPO, 10, normalize=True),
+    # Table 2's MuJoCo experts (issue 14): entropy-regularised TRPO with sampled actions, as
+    # the authors' were, at about the paper's expert returns. 100 episodes of 1,000 steps do
+    # not fit the shipped-size budget, so these ship the actor (--ship-expert). The earlier
+    # deterministic PPO sets (HalfCheetah 6702, Ant-v5 2182) are in git history before
+    # session 17.
+    # HalfCheetah's training return (sampled actions) passed the paper's 1811 at about 300k
+    # steps and kept rising (2544 at 400k), so its budget is set there.
+    "HalfCheetah-v5": ExpertConfig(
+        "trpo", 300_000, 2, ZOO_TRPO_LOCOMOTION, 100, normalize=True, entropy_weight=0.1
+    ),
+    "Ant-v5": ExpertConfig(
+        "trpo", 3_000_000, 2, ZOO_TRPO_LOCOMOTION, 100, normalize=True, entropy_weight=0.1
+    ),
     # The ant the shipped ant demonstrations came from (then called airl_wrappers/Ant-v0).
     "airl_wrappers/AntGymnasium-v0": ExpertConfig(
         "ppo", 600_000, 1, MUJOCO_PPO, 25, normalize=True
@@ -79,11 +89,19 @@ EXPERTS: dict[str, ExpertConfig] = {
         entropy_weight=0.1,
         float32_obs=True,
     ),
-    # Swimmer needs a discount close to 1 (rl-zoo3 uses 0.9999).
+    # Swimmer needs a discount close to 1 (rl-zoo3 uses 0.9999). Its reward per step is about
+    # a tenth of the ants', so the entropy weight is too.
     "Swimmer-v5": ExpertConfig(
-        "trpo", 500_000, 2, {"gamma": 0.9999, "n_steps": 1024}, normalize=False
+        "trpo", 500_000, 2, {"gamma": 0.9999, "n_steps": 1024}, 100, entropy_weight=0.01
     ),
     "airl_wrappers/PointMazeTrain-v0": ExpertConfig("trpo", 300_000, 4, {"n_steps": 512}),
+    # Extra sets of sampled actions (issue 14) beside the deterministic ones the package
+    # defaults were chosen on. SAC is entropy-regularised by construction; the maze's
+    # reward per step is about a fiftieth of the ant's, so it gets a tenth of its weight.
+    "Pendulum-v1:sampled": ExpertConfig("sac", 20_000, 1, {"learning_rate": 1e-3}, 100),
+    "airl_wrappers/PointMazeTrain-v0:sampled": ExpertConfig(
+        "trpo", 300_000, 4, {"n_steps": 512}, 100, entropy_weight=0.01
+    ),
     # Envs that terminate, for absorbing states (issue 13). rl-zoo3's tuned PPO for CartPole.
     "CartPole-v1": ExpertConfig(
         "ppo",

@@ -47,7 +47,7 @@ from typing import Any
 
 import torch
 
-from airl_wrappers.data import demos_path, manifest
+from airl_wrappers.data import demos_key, demos_path, manifest
 from benchmarks.common import (
     MUJOCO_TRPO,
     POLICY_KWARGS,
@@ -115,6 +115,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seeds", type=positive_int, default=3, help="seeds 0..N-1")
     parser.add_argument("--steps", type=positive_int, help="TRPO steps per run")
     parser.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
+    parser.add_argument(
+        "--sampled-demos",
+        action="store_true",
+        help="the env's shipped set of sampled actions (ENV:sampled), where its default is "
+        "deterministic",
+    )
     add_common_flags(parser)
     return parser
 
@@ -128,12 +134,19 @@ def main(argv: list[str] | None = None) -> int:
             setattr(config, name, getattr(args, name))
     config.trpo = with_n_steps(config.trpo, args.n_steps, config.n_envs)
     try:
-        demos = demos_path(args.env)  # fail before any training, naming the fix
-        ref = manifest()[args.env]
+        demos = demos_path(args.env, args.sampled_demos)  # fail before any training
+        demos_set = demos_key(args.env, args.sampled_demos)
+        ref = manifest()[demos_set]
     except (FileNotFoundError, KeyError) as err:
         missing = isinstance(err, FileNotFoundError)
-        parser.error(no_demos_message(err, args.env) if missing else f"{err} not in manifest")
+        parser.error(
+            no_demos_message(err, args.env, args.sampled_demos)
+            if missing
+            else f"{err} not in manifest"
+        )
     settings = asdict(config) | {"env": args.env, "eval_episodes": args.eval_episodes}
+    # Other demonstrations are another grid: the set's key and the return it was shipped with.
+    settings["demonstrations"] = {"key": demos_set, "return": ref["demo_return_mean"]}
     settings |= optional_airl_kwargs(args)
     torch.set_num_threads(args.threads)  # tiny networks: more threads only contend
     grid = Grid(args.workdir, f"imitation_{args.env.replace('/', '__')}", settings)

@@ -73,9 +73,12 @@ def load_stats(vec_normalize: VecNormalize, path: Path) -> None:
             rms.mean, rms.var, rms.count = (data[f"{name}_{k}"] for k in ("mean", "var", "count"))
 
 
-def train(env_id: str, cfg: ExpertConfig, seed: int, workdir: Path, chunks: int) -> Any:
-    """Train (or resume) an expert; the checkpoint is the model zip (+ normalisation stats)."""
-    ckpt = workdir / f"{demo_file_name(env_id)[:-4]}-seed{seed}"
+def train(key: str, cfg: ExpertConfig, seed: int, workdir: Path, chunks: int) -> Any:
+    """Train (or resume) the expert of a manifest key (an env id, or ``env_id:sampled``); the
+    checkpoint is the model zip (+ normalisation stats)."""
+    env_id = key.partition(":")[0]
+    # No dot in the name: with_suffix below would take ".sampled-seed0" for the suffix.
+    ckpt = workdir / f"{demo_file_name(key)[:-4].replace('.', '_')}-seed{seed}"
     stats = ckpt.with_suffix(".stats.npz")
     # Monitor files beside the checkpoint: the training curve (a resumed run starts new ones).
     monitor = f"{ckpt}.monitor"
@@ -134,7 +137,9 @@ def manifest_table(path: Path) -> str:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--env", choices=sorted(EXPERTS))
+    parser.add_argument(
+        "--env", choices=sorted(EXPERTS), help="an env id, or env_id:sampled for an extra set"
+    )
     parser.add_argument("--table", action="store_true", help="print the manifest as Markdown")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--steps", type=int, help="override the training budget")
@@ -164,6 +169,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.env is None:
         parser.error("--env is required (or --table)")
     cfg = EXPERTS[args.env]
+    env_id = args.env.partition(":")[0]
     if args.steps:
         cfg.steps = args.steps
     if args.episodes:
@@ -182,7 +188,7 @@ def main(argv: list[str] | None = None) -> None:
         expert_file = experts_dir / demo_file_name(args.env)
         GaussianExpert.from_sb3(sb3_model, vec_normalize).save(expert_file)
         demos = roll_out_expert(
-            args.env, expert_file, cfg.n_episodes, args.seed + 1000, cfg.float32_obs
+            env_id, expert_file, cfg.n_episodes, args.seed + 1000, cfg.float32_obs
         )
         path = expert_file
         # a shipped set would shadow the expert (demos_path prefers files): it goes
@@ -191,7 +197,7 @@ def main(argv: list[str] | None = None) -> None:
         torch.manual_seed(args.seed + 1000)  # sampled actions: the same demos from the same expert
         demos = collect_demonstrations(
             model,
-            gym.make(args.env),
+            gym.make(env_id),
             cfg.n_episodes,
             deterministic=not args.stochastic,
             seed=args.seed + 1000,
@@ -203,7 +209,7 @@ def main(argv: list[str] | None = None) -> None:
         demos.metadata["stochastic_actions"] = args.stochastic
         path = demos.save(args.out / demo_file_name(args.env))
     returns = demos.returns()
-    rand_mean, rand_std = random_return(args.env, 20, args.seed + 2000)
+    rand_mean, rand_std = random_return(env_id, 20, args.seed + 2000)
     manifest_path = args.out / MANIFEST.name
     manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
     manifest[args.env] = {

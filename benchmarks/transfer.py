@@ -55,7 +55,7 @@ import numpy as np
 import torch
 
 import airl_wrappers.envs  # noqa: F401  (registers the maze and ant envs)
-from airl_wrappers.data import demos_path
+from airl_wrappers.data import demos_key, demos_path
 from benchmarks.common import (
     MUJOCO_TRPO,
     POLICY_KWARGS,
@@ -164,8 +164,15 @@ def build_parser() -> argparse.ArgumentParser:
         default=list(METHODS),
         help="oracle and random always run: they are the ends of the normalised scale",
     )
-    parser.add_argument(
+    demos = parser.add_mutually_exclusive_group()
+    demos.add_argument(
         "--demos", type=Path, help="other demonstrations of the train env than the shipped ones"
+    )
+    demos.add_argument(
+        "--sampled-demos",
+        action="store_true",
+        help="the train env's shipped set of sampled actions (ENV:sampled), where its default "
+        "set is deterministic",
     )
     parser.add_argument(
         "--algo",
@@ -194,6 +201,8 @@ def settings_of(args: argparse.Namespace) -> tuple[Task, dict[str, Any]]:
     # Only when given, so that the grids run without them keep their hash.
     if args.demos is not None:
         settings["demos"] = str(args.demos)
+    if args.sampled_demos:
+        settings["demos"] = demos_key(task.train_id, sampled=True)
     settings |= optional_airl_kwargs(args)
     return task, json.loads(json.dumps(settings, default=str))
 
@@ -221,7 +230,8 @@ def make_methods(
 
     def irl(method: str, seed: int, **airl: Any) -> Any:
         run = workdir / method / f"seed{seed}"
-        airl |= {"demonstrations": str(args.demos or demos_path(task.train_id)), "seed": seed}
+        demos = args.demos or demos_path(task.train_id, args.sampled_demos)
+        airl |= {"demonstrations": str(demos), "seed": seed}
         airl |= {"entropy_weight": task.entropy_weight, "replay_iterations": 20}
         airl |= optional_airl_kwargs(args)
         reward_out = None if airl.get("discriminator") == "gail" else run / "reward.airl"
@@ -280,14 +290,15 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--demos {args.demos}: no such file")
     if args.demos is None and set(args.methods) & {"airl_state_only", "airl_state_action", "gail"}:
         try:
-            demos_path(task.train_id)  # fail before any training, naming the fix
+            demos_path(task.train_id, args.sampled_demos)  # fail before any training
         except FileNotFoundError as err:
-            parser.error(no_demos_message(err, task.train_id))
+            parser.error(no_demos_message(err, task.train_id, args.sampled_demos))
     args.methods = list(dict.fromkeys([*args.methods, "oracle", "random"]))  # the scale's ends
     torch.set_num_threads(args.threads)  # tiny networks: more threads only contend
     name = f"transfer_{args.task}"
     # Other demonstrations: outputs beside, not over, the shipped demos' table.
     out_name = name if args.demos is None else f"{name}_{args.demos.parent.name}"
+    out_name += "_sampled" if args.sampled_demos else ""
     out_name += f"_{args.algo}" if args.algo != "trpo" else ""
     grid = Grid(args.workdir, name, settings, out_name)
     records = grid.run(make_methods(task, grid.workdir, args), args.seeds)

@@ -472,6 +472,20 @@ def test_train_experts_ship_expert_writes_the_actor_and_the_return_the_cache_rep
     assert returns.mean() == entry["demo_return_mean"] and len(returns) == 2
 
 
+def test_train_experts_writes_a_sampled_set_beside_the_default_under_its_own_key(
+    tmp_path: Path,
+) -> None:
+    out = tmp_path / "demos"
+    argv = ["--env", "Pendulum-v1:sampled", "--steps", "256", "--episodes", "2", "--chunks", "1"]
+    train_experts.main([*argv, "--stochastic", "--workdir", str(tmp_path / "w"), "--out", str(out)])
+    entry = json.loads((out / "manifest.json").read_text())["Pendulum-v1:sampled"]
+    assert entry["file"] == "Pendulum-v1.sampled.npz" and entry["stochastic_actions"] is True
+    demos = Demonstrations.load(out / entry["file"])
+    assert demos.metadata["env_id"] == "Pendulum-v1" and len(demos) == 2  # the env, not the key
+    assert [p.name for p in (tmp_path / "w").glob("*.zip")] == ["Pendulum-v1_sampled-seed0.zip"]
+    assert train_experts.EXPERTS["Pendulum-v1:sampled"].algo == "sac"
+
+
 class _Stop(Exception):
     """Raised by a stand-in for train_phase once it has seen the phase it was given."""
 
@@ -509,6 +523,25 @@ def test_validation_maze_and_weight_decay_reach_the_runs(
         imitation.main([*argv, "--workdir", str(tmp_path / "im"), "--no-progress"])
     assert [p.airl["disc_weight_decay"] for p in phases if p.airl] == [0.01, 0.02]
     assert phases[0].env_id == task.train_id
+
+
+def test_imitation_sampled_demos_train_on_that_set_in_their_own_grid(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    phases = capture_phases(monkeypatch, imitation)
+    argv = ["--env", "Pendulum-v1", "--methods", "gail", "--no-progress"]
+    for extra in ([], ["--sampled-demos"]):
+        with pytest.raises(_Stop):
+            imitation.main([*argv, *extra, "--workdir", str(tmp_path / f"im{len(extra)}")])
+    default, sampled = (p.airl["demonstrations"] for p in phases if p.airl)
+    assert (default, sampled) == (
+        str(demos_path("Pendulum-v1")),
+        str(demos_path("Pendulum-v1", True)),
+    )
+    stored = [json.loads((tmp_path / f"im{i}" / "settings.json").read_text()) for i in (0, 1)]
+    assert [s["demonstrations"]["key"] for s in stored] == ["Pendulum-v1", "Pendulum-v1:sampled"]
+    want = manifest()["Pendulum-v1:sampled"]["demo_return_mean"]
+    assert stored[1]["demonstrations"]["return"] == want  # the grid is of this set
 
 
 def test_grid_output_name_leaves_the_work_directory_alone(

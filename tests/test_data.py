@@ -12,7 +12,7 @@ from stable_baselines3 import PPO
 import airl_wrappers.data
 import airl_wrappers.envs  # noqa: F401  (registers our env ids)
 from airl_wrappers import Demonstrations, DemonstrationsError
-from airl_wrappers.data import cache, demos_path, manifest
+from airl_wrappers.data import cache, demo_file_name, demos_key, demos_path, manifest
 from airl_wrappers.data.cache import roll_out_expert
 from airl_wrappers.expert_policy import GaussianExpert
 
@@ -23,18 +23,43 @@ def test_something_is_shipped() -> None:
     assert "Pendulum-v1" in ENTRIES
 
 
-@pytest.mark.parametrize("env_id", sorted(ENTRIES))
-def test_manifest_matches_the_demonstrations(env_id: str) -> None:
-    entry = ENTRIES[env_id]
-    demos = Demonstrations.load(demos_path(env_id))
+@pytest.mark.parametrize("key", sorted(ENTRIES))
+def test_manifest_matches_the_demonstrations(key: str) -> None:
+    entry = ENTRIES[key]
+    env_id, _, variant = key.partition(":")
+    demos = Demonstrations.load(demos_path(env_id, sampled=variant == "sampled"))
     returns = demos.returns()
     assert len(demos) == entry["episodes"]
-    assert demos.n_transitions == entry["transitions"]
-    assert returns.mean() == pytest.approx(entry["demo_return_mean"], rel=1e-9)
-    assert returns.std() == pytest.approx(entry["demo_return_std"], rel=1e-9)
     assert entry["random_return_mean"] < entry["demo_return_mean"]
+    if variant:
+        assert entry["stochastic_actions"] and all(ep.acts.std() > 0 for ep in demos.episodes)
+    if "expert_file" in entry:  # generated here: another machine's MuJoCo may differ a little
+        slack = 4 * entry["demo_return_std"] / np.sqrt(entry["episodes"])
+        assert returns.mean() == pytest.approx(entry["demo_return_mean"], abs=slack)
+    else:
+        assert demos.n_transitions == entry["transitions"]
+        assert returns.mean() == pytest.approx(entry["demo_return_mean"], rel=1e-9)
+        assert returns.std() == pytest.approx(entry["demo_return_std"], rel=1e-9)
     env = gym.make(env_id)
     demos.validate(env.observation_space, env.action_space)
+
+
+def test_sampled_sets_sit_beside_the_default_under_their_own_key(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    entries = {
+        "A-v0": {"stochastic_actions": False},
+        "A-v0:sampled": {"stochastic_actions": True},
+        "B-v0": {"stochastic_actions": True},
+        "C-v0": {"stochastic_actions": False},
+    }
+    monkeypatch.setattr(airl_wrappers.data, "manifest", lambda: entries)
+    assert demos_key("A-v0") == "A-v0" and demos_key("A-v0", sampled=True) == "A-v0:sampled"
+    assert demos_key("B-v0", sampled=True) == "B-v0"  # its only set is of sampled actions
+    with pytest.raises(FileNotFoundError, match="'C-v0'.*deterministic actions.*sampled=False"):
+        demos_key("C-v0", sampled=True)
+    assert demos_key("D-v0", sampled=True) == "D-v0"  # none at all: demos_path's own error
+    assert demo_file_name("ns/A-v0:sampled") == "ns__A-v0.sampled.npz"
 
 
 def test_unknown_env_names_what_is_shipped() -> None:

@@ -12,32 +12,58 @@ DEMOS_DIR = Path(__file__).parent / "demos"
 MANIFEST = DEMOS_DIR / "manifest.json"
 
 
-def demo_file_name(env_id: str) -> str:
-    """File name of an env's demonstrations: ``ns/X-v0`` -> ``ns__X-v0.npz``."""
-    return env_id.replace("/", "__") + ".npz"
+SAMPLED = ":sampled"  # manifest-key suffix of an extra set of sampled actions
+
+
+def demo_file_name(key: str) -> str:
+    """File name of a manifest key's demonstrations: ``ns/X-v0`` -> ``ns__X-v0.npz``, and
+    ``X-v1:sampled`` -> ``X-v1.sampled.npz``."""
+    return key.replace("/", "__").replace(":", ".") + ".npz"
 
 
 def manifest() -> dict[str, Any]:
-    """Per env: expert algorithm, steps, seed, versions, demo and random-policy returns."""
+    """Per set (keyed by env id, or ``env_id:sampled``): expert algorithm, steps, seed,
+    versions, demo and random-policy returns."""
     if not MANIFEST.is_file():
         return {}
     data: dict[str, Any] = json.loads(MANIFEST.read_text())
     return data
 
 
-def demos_path(env_id: str) -> Path:
+def demos_key(env_id: str, sampled: bool = False) -> str:
+    """The manifest key of ``env_id``'s set: its default, or with ``sampled`` one recorded
+    with sampled actions (the default itself where that was recorded so)."""
+    entries = manifest()
+    if not sampled:
+        return env_id
+    if env_id + SAMPLED in entries:
+        return env_id + SAMPLED
+    if env_id not in entries or entries[env_id].get("stochastic_actions"):
+        return env_id  # with none shipped, demos_path's error lists what is
+    raise FileNotFoundError(
+        f"no shipped demonstrations of sampled actions for {env_id!r}: its shipped set is "
+        "of deterministic actions. Use sampled=False for it, or record your own with "
+        "airl_wrappers.collect_demonstrations(..., deterministic=False)"
+    )
+
+
+def demos_path(env_id: str, sampled: bool = False) -> Path:
     """Path of the shipped demonstrations for ``env_id``; a clear error lists what exists.
 
-    Where the package ships the env's expert instead of its demonstrations, they are generated
-    once into a local cache (see `airl_wrappers.data.cache`) and that file is returned."""
-    path = DEMOS_DIR / demo_file_name(env_id)
+    ``sampled=True`` asks for a set of sampled actions from an entropy-regularised expert,
+    as the paper's were, where the default set is deterministic (Pendulum, the point maze:
+    the package defaults were chosen on those). Where the package ships the env's expert
+    instead of its demonstrations, they are generated once into a local cache (see
+    `airl_wrappers.data.cache`) and that file is returned."""
+    key = demos_key(env_id, sampled)
+    path = DEMOS_DIR / demo_file_name(key)
     if path.is_file():
         return path
     entries = manifest()  # read only where no file is shipped
-    if "expert_file" in entries.get(env_id, {}):
+    if "expert_file" in entries.get(key, {}):
         from airl_wrappers.data.cache import generated_demos
 
-        return generated_demos(env_id, entries[env_id])
+        return generated_demos(key, entries[key])
     shipped = sorted(entries) or ["none"]
     raise FileNotFoundError(
         f"no shipped demonstrations for {env_id!r}; shipped: {', '.join(shipped)}. "

@@ -30,11 +30,11 @@ def cache_dir() -> Path:
     return Path(root) if root else Path.home() / ".cache" / "airl_wrappers"
 
 
-def cached_path(env_id: str, entry: dict[str, Any], expert: Path) -> Path:
+def cached_path(key: str, entry: dict[str, Any], expert: Path) -> Path:
     """The cache file of one expert's demonstrations: named by env, expert content and seed,
     so a new expert or seed never reuses an old set."""
     digest = hashlib.sha256(expert.read_bytes()).hexdigest()[:12]
-    stem = env_id.replace("/", "__")
+    stem = key.replace("/", "__").replace(":", ".")
     return cache_dir() / f"{stem}-{digest}-seed{entry['demo_seed']}-{entry['episodes']}ep.npz"
 
 
@@ -82,15 +82,17 @@ def roll_out_expert(
     return demos
 
 
-def generated_demos(env_id: str, entry: dict[str, Any]) -> Path:
-    """The cached demonstrations of ``env_id``'s shipped expert, generating them if needed."""
+def generated_demos(key: str, entry: dict[str, Any]) -> Path:
+    """The cached demonstrations of a manifest key's shipped expert, generating them if
+    needed."""
+    env_id = key.partition(":")[0]
     expert_file = EXPERTS_DIR / entry["expert_file"]
     if not expert_file.is_file():
         raise DemonstrationsError(
             f"the manifest names the expert {expert_file} for {env_id}, and it is missing: "
             "reinstall airl-wrappers"
         )
-    path = cached_path(env_id, entry, expert_file)
+    path = cached_path(key, entry, expert_file)
     if not path.is_file():
         print(
             f"airl-wrappers: generating {entry['episodes']} demonstrations of {env_id} from "
