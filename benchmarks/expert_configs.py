@@ -67,8 +67,10 @@ EXPERTS: dict[str, ExpertConfig] = {
     "HalfCheetah-v5": ExpertConfig(
         "trpo", 300_000, 2, ZOO_TRPO_LOCOMOTION, 100, normalize=True, entropy_weight=0.1
     ),
+    # Ant-v5's run was meant for 3M steps; its training return passed the paper's 1538 between
+    # its 900k and 1.2M checkpoints (1314 over 1.0-1.2M, 1856 after), and it was stopped at 1.2M.
     "Ant-v5": ExpertConfig(
-        "trpo", 3_000_000, 2, ZOO_TRPO_LOCOMOTION, 100, normalize=True, entropy_weight=0.1
+        "trpo", 1_200_000, 2, ZOO_TRPO_LOCOMOTION, 100, normalize=True, entropy_weight=0.1
     ),
     # The ant the shipped ant demonstrations came from (then called airl_wrappers/Ant-v0).
     "airl_wrappers/AntGymnasium-v0": ExpertConfig(
