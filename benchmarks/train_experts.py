@@ -122,13 +122,19 @@ def random_return(env_id: str, episodes: int, seed: int) -> tuple[float, float]:
 
 def manifest_table(path: Path) -> str:
     """The manifest as the Markdown table docs/results.md shows."""
-    rows = [
-        "| env | expert | steps | episodes | demo return | random return |",
-        "|---|---|---|---|---|---|",
-    ]
-    for env_id, e in json.loads(path.read_text()).items():
+    head = "| set | expert | entropy | steps | actions | shipped as | episodes | demo return "
+    rows = [head + "| random return |", "|---|---|---|---|---|---|---|---|---|"]
+    for key, e in json.loads(path.read_text()).items():
+        actions = "sampled" if e.get("stochastic_actions") else "deterministic"
+        shipped = "actor" if "expert_file" in e else "set"
+        # −α·log π added to the reward, SAC's own (tuned) temperature, or PPO's ent_coef
+        ent_coef = e.get("expert_hyperparams", {}).get("ent_coef")
+        alpha = f"α {e['entropy_weight']}" if e.get("entropy_weight") else "none"
+        alpha = "SAC's" if e["expert_algo"] == "sac" else alpha
+        alpha = f"ent_coef {float(ent_coef):.1g}" if ent_coef else alpha
         rows.append(
-            f"| {env_id} | {e['expert_algo'].upper()} | {e['expert_steps']:,} | {e['episodes']} "
+            f"| {key} | {e['expert_algo'].upper()} | {alpha} | {e['expert_steps']:,} "
+            f"| {actions} | {shipped} | {e['episodes']} "
             f"| {e['demo_return_mean']:.1f} ± {e['demo_return_std']:.1f} "
             f"| {e['random_return_mean']:.1f} ± {e['random_return_std']:.1f} |"
         )

@@ -486,6 +486,23 @@ def test_train_experts_writes_a_sampled_set_beside_the_default_under_its_own_key
     assert train_experts.EXPERTS["Pendulum-v1:sampled"].algo == "sac"
 
 
+def test_manifest_table_says_how_each_set_was_made_and_shipped(tmp_path: Path) -> None:
+    common = {"expert_steps": 1000, "episodes": 3, "demo_return_std": 1.0}
+    common |= {"demo_return_mean": 5.0, "random_return_mean": -1.0, "random_return_std": 0.5}
+    entries = {
+        "A-v0": common | {"expert_algo": "trpo", "entropy_weight": 0.1, "expert_file": "a.npz"},
+        "A-v0:sampled": common | {"expert_algo": "sac", "stochastic_actions": True},
+        "B-v0": common | {"expert_algo": "ppo", "expert_hyperparams": {"ent_coef": 0.0004}},
+    }
+    (tmp_path / "manifest.json").write_text(json.dumps(entries))
+    rows = train_experts.manifest_table(tmp_path / "manifest.json").splitlines()[2:]
+    assert rows[0].startswith("| A-v0 | TRPO | α 0.1 | 1,000 | deterministic | actor | 3 | 5.0")
+    assert rows[1].startswith("| A-v0:sampled | SAC | SAC's | 1,000 | sampled | set |")
+    assert rows[2].startswith("| B-v0 | PPO | ent_coef 0.0004 |") and rows[2].endswith(
+        "-1.0 ± 0.5 |"
+    )
+
+
 class _Stop(Exception):
     """Raised by a stand-in for train_phase once it has seen the phase it was given."""
 
