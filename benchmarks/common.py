@@ -219,6 +219,16 @@ def with_n_steps(trpo: dict[str, Any], n_steps: int | None, n_envs: int) -> dict
     }
 
 
+def add_sampled_demos_flag(parser: Any) -> None:
+    """``--sampled-demos`` on a parser (or a group of one): the shipped set of sampled actions."""
+    parser.add_argument(
+        "--sampled-demos",
+        action="store_true",
+        help="the env's shipped set of sampled actions (ENV:sampled), and its return as the "
+        "expert's, where the default set is deterministic",
+    )
+
+
 def no_demos_message(err: Exception, env_id: str, sampled: bool = False) -> str:
     """demos_path's error, plus how this checkout makes the demonstrations it lacks."""
     key = env_id + (":sampled --stochastic" if sampled else "")

@@ -29,6 +29,7 @@ from benchmarks.common import (
     Record,
     add_common_flags,
     add_reopt_round,
+    add_sampled_demos_flag,
     check_reopt_round,
     override_kwargs,
     package_defaults,
@@ -76,12 +77,7 @@ def main(argv: list[str] | None = None) -> int:
         type=json.loads,
         help="JSON: the learner's settings to change in the AIRL phase only",
     )
-    parser.add_argument(
-        "--sampled-demos",
-        action="store_true",
-        help="the env's shipped set of sampled actions (ENV:sampled), and its return as the "
-        "expert's, where the default set is deterministic",
-    )
+    add_sampled_demos_flag(parser)
     add_reopt_round(parser)
     add_common_flags(parser)
     args = parser.parse_args(argv)

@@ -54,6 +54,7 @@ from benchmarks.common import (
     Phase,
     Record,
     add_common_flags,
+    add_sampled_demos_flag,
     no_demos_message,
     optional_airl_kwargs,
     positive_int,
@@ -115,12 +116,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seeds", type=positive_int, default=3, help="seeds 0..N-1")
     parser.add_argument("--steps", type=positive_int, help="TRPO steps per run")
     parser.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
-    parser.add_argument(
-        "--sampled-demos",
-        action="store_true",
-        help="the env's shipped set of sampled actions (ENV:sampled), where its default is "
-        "deterministic",
-    )
+    add_sampled_demos_flag(parser)
     add_common_flags(parser)
     return parser
 

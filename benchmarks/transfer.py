@@ -63,6 +63,7 @@ from benchmarks.common import (
     RandomPolicy,
     Record,
     add_common_flags,
+    add_sampled_demos_flag,
     no_demos_message,
     optional_airl_kwargs,
     positive_int,
@@ -168,12 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     demos.add_argument(
         "--demos", type=Path, help="other demonstrations of the train env than the shipped ones"
     )
-    demos.add_argument(
-        "--sampled-demos",
-        action="store_true",
-        help="the train env's shipped set of sampled actions (ENV:sampled), where its default "
-        "set is deterministic",
-    )
+    add_sampled_demos_flag(demos)
     parser.add_argument(
         "--algo",
         choices=("trpo", "ppo"),
