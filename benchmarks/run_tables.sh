@@ -75,3 +75,10 @@ RUN_OUT="$OUT/maze_chosen" run benchmarks.transfer --task pointmaze --seeds 5 \
   --methods airl_state_only --obs-scaling none --disc-grad-penalty 0.001
 # The package defaults inside SB3's default TRPO on Pendulum (issue 11's target: 3 seeds).
 run benchmarks.defaults --env Pendulum-v1 --seeds 2 --steps 500000
+# Issue 14: Table 2 at the issue's budget (2M steps a run, 3 seeds), on the entropy-regularised
+# experts' sampled sets (session 17), with the package's reward settings (g 2x32, policy reward
+# g) and App. D's TRPO; seeds outermost, so a partial grid has every method of its first seeds.
+for env in HalfCheetah-v5 Swimmer-v5 Ant-v5; do
+  RUN_OUT="$OUT/session17" run benchmarks.imitation --env "$env" --seeds 3 --steps 2000000 \
+    --policy-reward g --g-hidden 32,32
+done
