@@ -73,12 +73,13 @@ def aggregate(paths: Sequence[Path]) -> dict[str, dict[str, object]]:
     for method, per_env in per_method.items():
         runs = list(per_env.values())
         low, high = stratified_interval(runs)
+        scores = np.concatenate(runs)
         out[method] = {
-            "iqm": iqm(np.concatenate(runs)),
+            "iqm": iqm(scores),
             "iqm_low": low,
             "iqm_high": high,
-            "mean": float(np.concatenate(runs).mean()),
-            "runs": int(sum(len(r) for r in runs)),
+            "mean": float(scores.mean()),
+            "runs": len(scores),
             "envs": sorted(per_env),
         }
     return out

@@ -231,8 +231,8 @@ def add_sampled_demos_flag(parser: Any) -> None:
 
 def no_demos_message(err: Exception, env_id: str, sampled: bool = False) -> str:
     """demos_path's error, plus how this checkout makes the demonstrations it lacks."""
-    key = env_id + (":sampled --stochastic" if sampled else "")
-    return f"{err}; in this checkout: python -m benchmarks.train_experts --env {key}"
+    target = env_id + (":sampled --stochastic" if sampled else "")
+    return f"{err}; in this checkout: python -m benchmarks.train_experts --env {target}"
 
 
 def write_json(path: Path, data: Any) -> Path:

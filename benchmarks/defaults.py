@@ -87,8 +87,11 @@ def main(argv: list[str] | None = None) -> int:
     args.reopt_algo = args.reopt_algo or args.algo
     if args.reopt_entropy_weight and args.reopt_algo == "sac":
         parser.error("--reopt-entropy-weight is for on-policy learners; SAC has its own entropy")
-    demos = demos_path(args.env, args.sampled_demos)
-    ref = manifest()[demos_key(args.env, args.sampled_demos)]
+    demos, demos_set = (
+        demos_path(args.env, args.sampled_demos),
+        demos_key(args.env, args.sampled_demos),
+    )
+    ref = manifest()[demos_set]
     torch.set_num_threads(args.threads)
     # Flags given override a package default (and are part of the settings); none is the point.
     overrides = override_kwargs(args)
@@ -103,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     settings |= {"algo": args.algo} if args.algo != "trpo" else {}
     settings |= {"reopt_algo": args.reopt_algo} if args.reopt_algo != args.algo else {}
     settings |= {"reopt_steps": args.reopt_steps} if args.reopt_steps else {}
-    settings |= {"demos": demos_key(args.env, True)} if args.sampled_demos else {}
+    settings |= {"demos": demos_set} if args.sampled_demos else {}
     alpha = args.reopt_entropy_weight
     settings |= {"reopt_entropy_weight": alpha} if alpha else {}
     irl_kwargs = args.irl_learner_kwargs or {}

@@ -33,7 +33,7 @@ from tqdm.auto import tqdm
 import airl_wrappers.envs  # noqa: F401  (registers our envs)
 from airl_wrappers import collect_demonstrations
 from airl_wrappers._io import atomic_write_bytes
-from airl_wrappers.data import DEMOS_DIR, MANIFEST, demo_file_name
+from airl_wrappers.data import DEMOS_DIR, MANIFEST, demo_file_name, env_id_of
 from airl_wrappers.data.cache import EXPERTS_DIR, roll_out_expert, with_float32_obs
 from airl_wrappers.expert_policy import GaussianExpert
 from benchmarks.entropy_bonus import EntropyBonus
@@ -76,7 +76,7 @@ def load_stats(vec_normalize: VecNormalize, path: Path) -> None:
 def train(key: str, cfg: ExpertConfig, seed: int, workdir: Path, chunks: int) -> Any:
     """Train (or resume) the expert of a manifest key (an env id, or ``env_id:sampled``); the
     checkpoint is the model zip (+ normalisation stats)."""
-    env_id = key.partition(":")[0]
+    env_id = env_id_of(key)
     # No dot in the name: with_suffix below would take ".sampled-seed0" for the suffix.
     ckpt = workdir / f"{demo_file_name(key)[:-4].replace('.', '_')}-seed{seed}"
     stats = ckpt.with_suffix(".stats.npz")
@@ -127,11 +127,14 @@ def manifest_table(path: Path) -> str:
     for key, e in json.loads(path.read_text()).items():
         actions = "sampled" if e.get("stochastic_actions") else "deterministic"
         shipped = "actor" if "expert_file" in e else "set"
-        # −α·log π added to the reward, SAC's own (tuned) temperature, or PPO's ent_coef
+        # PPO's ent_coef, SAC's own (tuned) temperature, or −α·log π added to the reward
         ent_coef = e.get("expert_hyperparams", {}).get("ent_coef")
-        alpha = f"α {e['entropy_weight']}" if e.get("entropy_weight") else "none"
-        alpha = "SAC's" if e["expert_algo"] == "sac" else alpha
-        alpha = f"ent_coef {float(ent_coef):.1g}" if ent_coef else alpha
+        if ent_coef:
+            alpha = f"ent_coef {float(ent_coef):.1g}"
+        elif e["expert_algo"] == "sac":
+            alpha = "SAC's"
+        else:
+            alpha = f"α {e['entropy_weight']}" if e.get("entropy_weight") else "none"
         rows.append(
             f"| {key} | {e['expert_algo'].upper()} | {alpha} | {e['expert_steps']:,} "
             f"| {actions} | {shipped} | {e['episodes']} "
@@ -175,7 +178,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.env is None:
         parser.error("--env is required (or --table)")
     cfg = EXPERTS[args.env]
-    env_id = args.env.partition(":")[0]
+    env_id = env_id_of(args.env)
     if args.steps:
         cfg.steps = args.steps
     if args.episodes:

@@ -21,6 +21,11 @@ def demo_file_name(key: str) -> str:
     return key.replace("/", "__").replace(":", ".") + ".npz"
 
 
+def env_id_of(key: str) -> str:
+    """The env id of a manifest key: ``X-v1:sampled`` -> ``X-v1``."""
+    return key.partition(":")[0]
+
+
 def manifest() -> dict[str, Any]:
     """Per set (keyed by env id, or ``env_id:sampled``): expert algorithm, steps, seed,
     versions, demo and random-policy returns."""
@@ -33,9 +38,9 @@ def manifest() -> dict[str, Any]:
 def demos_key(env_id: str, sampled: bool = False) -> str:
     """The manifest key of ``env_id``'s set: its default, or with ``sampled`` one recorded
     with sampled actions (the default itself where that was recorded so)."""
-    entries = manifest()
-    if not sampled:
+    if not sampled:  # no manifest read: demos_path returns a shipped file without one
         return env_id
+    entries = manifest()
     if env_id + SAMPLED in entries:
         return env_id + SAMPLED
     if env_id not in entries or entries[env_id].get("stochastic_actions"):

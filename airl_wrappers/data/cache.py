@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from airl_wrappers.data import demo_file_name, env_id_of
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.errors import DemonstrationsError
 
@@ -34,7 +35,7 @@ def cached_path(key: str, entry: dict[str, Any], expert: Path) -> Path:
     """The cache file of one expert's demonstrations: named by env, expert content and seed,
     so a new expert or seed never reuses an old set."""
     digest = hashlib.sha256(expert.read_bytes()).hexdigest()[:12]
-    stem = key.replace("/", "__").replace(":", ".")
+    stem = demo_file_name(key).removesuffix(".npz")
     return cache_dir() / f"{stem}-{digest}-seed{entry['demo_seed']}-{entry['episodes']}ep.npz"
 
 
@@ -85,7 +86,7 @@ def roll_out_expert(
 def generated_demos(key: str, entry: dict[str, Any]) -> Path:
     """The cached demonstrations of a manifest key's shipped expert, generating them if
     needed."""
-    env_id = key.partition(":")[0]
+    env_id = env_id_of(key)
     expert_file = EXPERTS_DIR / entry["expert_file"]
     if not expert_file.is_file():
         raise DemonstrationsError(
