@@ -1,0 +1,51 @@
+"""benchmarks.regrid: a lost work directory is rebuilt from the published outputs."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from benchmarks.common import CURVE_HEADER
+from benchmarks.grid import Grid, report, summarize
+from benchmarks.regrid import regrid
+
+
+def test_regrid_restores_finished_runs_and_curves_so_nothing_reruns(tmp_path: Path) -> None:
+    workdir, out = tmp_path / "work", tmp_path / "out"
+    ran: list[int] = []
+
+    def run(seed: int) -> dict[str, Any]:
+        ran.append(seed)
+        curve = workdir / "a" / f"seed{seed}" / "train" / "curve.csv"
+        curve.parent.mkdir(parents=True, exist_ok=True)
+        curve.write_text(CURVE_HEADER + f"10,{seed + 0.5},3\n20,{seed + 1.25},4\n")
+        return {"return": float(seed), "steps": 20}
+
+    grid = Grid(workdir, "g", {"x": 1})
+    records = grid.run({"a": run}, 2)
+    assert records is not None
+    report(grid, summarize(records, 0.0, 1.0), out, "cmd", [("t", [("a", "train")], {})], 2)
+    curves = {p: p.read_text() for p in workdir.glob("a/*/train/curve.csv")}
+    shutil.rmtree(workdir)
+
+    regrid(out / "g", [("a/seed2", 9.5, "by hand, from the notes")], workdir)
+    again = Grid(workdir, "g", {"x": 1})
+    records = again.run({"a": run}, 3)
+    assert ran == [0, 1]  # seeds 0-1 restored, seed 2 added: nothing reruns
+    assert records is not None and [r["return"] for r in records["a"]] == [0.0, 1.0, 9.5]
+    assert records["a"][2]["restored_from"] == "by hand, from the notes"
+    assert records["a"][2]["steps"] == 20 and records["a"][2]["code"] == "unrecorded"
+    assert {p: p.read_text() for p in workdir.glob("a/*/train/curve.csv")} == curves
+    # A work directory with results is never overwritten, and a run is never added twice.
+    with pytest.raises(SystemExit, match="already holds results"):
+        regrid(out / "g", [], workdir)
+    shutil.rmtree(workdir)
+    with pytest.raises(SystemExit, match="already in"):
+        regrid(out / "g", [("a/seed1", 1.0, "dup")], workdir)
+    with pytest.raises(SystemExit, match="not found"):
+        regrid(out / "nothing", [], workdir)
+    assert json.loads((out / "g_settings.json").read_text())["settings"] == {"x": 1}
