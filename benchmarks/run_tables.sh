@@ -5,6 +5,8 @@
 # the copies share each grid out, and whichever finishes a grid last writes its summary into
 # docs/results/. Budgets are what 2 cores ran in one session (docs/results.md says which);
 # the paper-sized runs are the scripts' defaults (drop --steps and friends).
+# The work directories live under runs/, which a new machine lacks; a grid's finished runs come
+# back from its published outputs with `python -m benchmarks.regrid docs/results/<dir>/<name>`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
