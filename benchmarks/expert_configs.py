@@ -67,6 +67,11 @@ EXPERTS: dict[str, ExpertConfig] = {
     "HalfCheetah-v5": ExpertConfig(
         "trpo", 300_000, 2, ZOO_TRPO_LOCOMOTION, 100, normalize=True, entropy_weight=0.1
     ),
+    # The harder row's expert (issue 14's second scale): the same seed and settings trained to
+    # 1M steps, past the paper's level (the longer run's training return was 2544 at 400k).
+    "HalfCheetah-v5:strong": ExpertConfig(
+        "trpo", 1_000_000, 2, ZOO_TRPO_LOCOMOTION, 100, normalize=True, entropy_weight=0.1
+    ),
     # Ant-v5's run was meant for 3M steps; its training return passed the paper's 1538 between
     # its 900k and 1.2M checkpoints (1314 over 1.0-1.2M, 1856 after), and it was stopped at 1.2M.
     "Ant-v5": ExpertConfig(

@@ -47,7 +47,7 @@ from typing import Any
 
 import torch
 
-from airl_wrappers.data import demos_key, demos_path, manifest
+from airl_wrappers.data import demos_key, demos_path, env_id_of, manifest
 from benchmarks.common import (
     MUJOCO_TRPO,
     POLICY_KWARGS,
@@ -116,7 +116,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seeds", type=positive_int, default=3, help="seeds 0..N-1")
     parser.add_argument("--steps", type=positive_int, help="TRPO steps per run")
     parser.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
-    add_sampled_demos_flag(parser)
+    demos = parser.add_mutually_exclusive_group()
+    add_sampled_demos_flag(demos)
+    demos.add_argument(
+        "--demos-set",
+        metavar="NAME",
+        help="the shipped set ENV:NAME instead of the default (e.g. strong: HalfCheetah's "
+        "harder row); outputs are named imitation_<env>_NAME",
+    )
     add_common_flags(parser)
     return parser
 
@@ -129,9 +136,16 @@ def main(argv: list[str] | None = None) -> int:
         if getattr(args, name) is not None:
             setattr(config, name, getattr(args, name))
     config.trpo = with_n_steps(config.trpo, args.n_steps, config.n_envs)
-    try:
-        demos = demos_path(args.env, args.sampled_demos)  # fail before any training
-        demos_set = demos_key(args.env, args.sampled_demos)
+    named = f"{args.env}:{args.demos_set}" if args.demos_set else None
+    if named and named not in manifest():
+        sets = ", ".join(k for k in manifest() if env_id_of(k) == args.env) or "none"
+        parser.error(
+            f"--demos-set {args.demos_set}: no shipped set {named!r} (shipped for {args.env}: "
+            f"{sets}); benchmarks/train_all_experts.sh makes every set"
+        )
+    try:  # fail before any training
+        demos_set = named or demos_key(args.env, args.sampled_demos)
+        demos = demos_path(named) if named else demos_path(args.env, args.sampled_demos)
         ref = manifest()[demos_set]
     except (FileNotFoundError, KeyError) as err:
         missing = isinstance(err, FileNotFoundError)
@@ -145,7 +159,8 @@ def main(argv: list[str] | None = None) -> int:
     settings["demonstrations"] = {"key": demos_set, "return": ref["demo_return_mean"]}
     settings |= optional_airl_kwargs(args)
     torch.set_num_threads(args.threads)  # tiny networks: more threads only contend
-    grid = Grid(args.workdir, f"imitation_{args.env.replace('/', '__')}", settings)
+    name = f"imitation_{args.env.replace('/', '__')}"
+    grid = Grid(args.workdir, name, settings, name + (f"_{args.demos_set}" if named else ""))
 
     def method(key: str, **airl: Any) -> Callable[[int], Record]:
         def run(seed: int) -> Record:

@@ -22,3 +22,5 @@ done
 for env in HalfCheetah-v5 Swimmer-v5 Ant-v5; do
   train "$env" --ship-expert
 done
+# The harder Table 2 row's expert (issue 14): HalfCheetah trained on to 1M steps.
+train HalfCheetah-v5:strong --ship-expert --chunks 5

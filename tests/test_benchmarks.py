@@ -559,6 +559,21 @@ def test_imitation_sampled_demos_train_on_that_set_in_their_own_grid(
     assert [s["demonstrations"]["key"] for s in stored] == ["Pendulum-v1", "Pendulum-v1:sampled"]
     want = manifest()["Pendulum-v1:sampled"]["demo_return_mean"]
     assert stored[1]["demonstrations"]["return"] == want  # the grid is of this set
+    # --demos-set NAME takes the manifest key ENV:NAME: here the same set, the same grid.
+    with pytest.raises(_Stop):
+        imitation.main([*argv, "--demos-set", "sampled", "--workdir", str(tmp_path / "im1")])
+    assert phases[-1].airl is not None and phases[-1].airl["demonstrations"] == sampled
+
+
+def test_imitation_demos_set_names_what_is_shipped(capsys: pytest.CaptureFixture[str]) -> None:
+    for extra in (["--demos-set", "nope"], ["--demos-set", "sampled", "--sampled-demos"]):
+        with pytest.raises(SystemExit) as exit_info:
+            imitation.main(["--env", "Pendulum-v1", *extra])
+        assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert "no shipped set 'Pendulum-v1:nope'" in err
+    assert "shipped for Pendulum-v1: Pendulum-v1, Pendulum-v1:sampled" in err
+    assert "not allowed with argument" in err
 
 
 def test_grid_output_name_leaves_the_work_directory_alone(
