@@ -27,7 +27,9 @@ def test_something_is_shipped() -> None:
 def test_manifest_matches_the_demonstrations(key: str) -> None:
     entry = ENTRIES[key]
     env_id, _, variant = key.partition(":")
-    demos = Demonstrations.load(demos_path(env_id, sampled=variant == "sampled"))
+    demos = Demonstrations.load(demos_path(key))  # any key: HalfCheetah-v5:strong's too
+    if variant == "sampled":
+        assert demos_path(env_id, sampled=True) == demos_path(key)
     returns = demos.returns()
     assert len(demos) == entry["episodes"]
     assert entry["random_return_mean"] < entry["demo_return_mean"]
