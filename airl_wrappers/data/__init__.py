@@ -58,9 +58,9 @@ def demos_path(env_id: str, sampled: bool = False) -> Path:
     ``sampled=True`` asks for a set of sampled actions from an entropy-regularised expert,
     as the paper's were, where the default set is deterministic (Pendulum, the point maze:
     the package defaults were chosen on those). ``env_id`` may also be any manifest key, such
-    as ``HalfCheetah-v5:strong`` (a stronger expert's set, for Table 2's harder row). Where the package ships the env's expert
-    instead of its demonstrations, they are generated once into a local cache (see
-    `airl_wrappers.data.cache`) and that file is returned."""
+    as ``HalfCheetah-v5:strong`` (a stronger expert's set, for Table 2's harder row). Where
+    the package ships the env's expert instead of its demonstrations, they are generated once
+    into a local cache (see `airl_wrappers.data.cache`) and that file is returned."""
     key = demos_key(env_id, sampled)
     path = DEMOS_DIR / demo_file_name(key)
     if path.is_file():
