@@ -170,7 +170,9 @@ def main(argv: list[str] | None = None) -> int:
                 airl_kwargs |= {"entropy_weight": config.entropy_weight, "replay_iterations": 20}
                 airl_kwargs |= optional_airl_kwargs(args)
                 if key != "gail":  # GAIL learns no reward
+                    # The final reward is kept for probes (it costs one small file a run).
                     reward = grid.workdir / key / f"seed{seed}" / "reward.airl"
+                    airl_kwargs |= {"save_reward_path": str(reward)}
                     airl_kwargs |= snapshot_kwargs(args, reward)
             phase = Phase(
                 args.env,

@@ -318,6 +318,11 @@ def test_imitation_pendulum_smoke_and_rerun(tmp_path: Path, capsys: Any) -> None
     assert summary["gail"]["steps"] == 2000 and summary["gail"]["seeds"] == 1
     assert "skipping" not in first
     assert all(f"skipping {m}/seed0: finished" in second for m in imitation.METHODS)
+    # Each AIRL run keeps its final reward for probes; GAIL learns none.
+    rewards = {
+        m for m in imitation.METHODS if (tmp_path / "work" / m / "seed0" / "reward.airl").is_file()
+    }
+    assert rewards == {"airl_state_only", "airl_state_action"}
 
 
 def test_grid_shares_pairs_between_processes_and_merges_their_results(
