@@ -323,8 +323,7 @@ class CurveRecorder(BaseCallback):
     def _init_callback(self) -> None:
         # Rows logged after the checkpoint we resume from will be logged again: drop them.
         keep = [row for row in read_curve(self.path) if row[0] <= self.model.num_timesteps]
-        lines = "".join(f"{s},{r!r},{n}\n" for s, r, n in keep)
-        atomic_write_bytes(self.path, (CURVE_HEADER + lines).encode())
+        write_curve(self.path, keep)
 
     def _on_step(self) -> bool:
         self.ended += sum("episode" in info for info in self.locals["infos"])
@@ -337,6 +336,12 @@ class CurveRecorder(BaseCallback):
             with self.path.open("a") as handle:
                 handle.write(f"{self.model.num_timesteps},{mean!r},{len(episodes)}\n")
         self.ended = 0
+
+
+def write_curve(path: Path, rows: list[tuple[int, float, int]]) -> None:
+    """Write a curve CSV (what `read_curve` reads) atomically: (steps, return, episodes) rows."""
+    lines = "".join(f"{steps},{ret!r},{n}\n" for steps, ret, n in rows)
+    atomic_write_bytes(path, (CURVE_HEADER + lines).encode())
 
 
 def read_curve(path: Path) -> list[tuple[int, float, int]]:

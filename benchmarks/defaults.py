@@ -87,11 +87,8 @@ def main(argv: list[str] | None = None) -> int:
     args.reopt_algo = args.reopt_algo or args.algo
     if args.reopt_entropy_weight and args.reopt_algo == "sac":
         parser.error("--reopt-entropy-weight is for on-policy learners; SAC has its own entropy")
-    demos, demos_set = (
-        demos_path(args.env, args.sampled_demos),
-        demos_key(args.env, args.sampled_demos),
-    )
-    ref = manifest()[demos_set]
+    demos_set = demos_key(args.env, args.sampled_demos)
+    demos, ref = demos_path(demos_set), manifest()[demos_set]
     torch.set_num_threads(args.threads)
     # Flags given override a package default (and are part of the settings); none is the point.
     overrides = override_kwargs(args)

@@ -137,16 +137,17 @@ def main(argv: list[str] | None = None) -> int:
             setattr(config, name, getattr(args, name))
     config.trpo = with_n_steps(config.trpo, args.n_steps, config.n_envs)
     named = f"{args.env}:{args.demos_set}" if args.demos_set else None
-    if named and named not in manifest():
-        sets = ", ".join(k for k in manifest() if env_id_of(k) == args.env) or "none"
+    shipped = manifest()
+    if named and named not in shipped:
+        sets = ", ".join(k for k in shipped if env_id_of(k) == args.env) or "none"
         parser.error(
             f"--demos-set {args.demos_set}: no shipped set {named!r} (shipped for {args.env}: "
             f"{sets}); benchmarks/train_all_experts.sh makes every set"
         )
     try:  # fail before any training
         demos_set = named or demos_key(args.env, args.sampled_demos)
-        demos = demos_path(named) if named else demos_path(args.env, args.sampled_demos)
-        ref = manifest()[demos_set]
+        demos = demos_path(demos_set)  # a manifest key names its set whichever flag chose it
+        ref = shipped[demos_set]
     except (FileNotFoundError, KeyError) as err:
         missing = isinstance(err, FileNotFoundError)
         parser.error(

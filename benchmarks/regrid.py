@@ -19,8 +19,7 @@ import csv
 import json
 from pathlib import Path
 
-from airl_wrappers._io import atomic_write_bytes
-from benchmarks.common import CURVE_HEADER, write_json
+from benchmarks.common import write_curve, write_json
 
 
 def regrid(prefix: Path, added: list[tuple[str, float, str]], workdir: Path | None = None) -> Path:
@@ -38,16 +37,17 @@ def regrid(prefix: Path, added: list[tuple[str, float, str]], workdir: Path | No
             raise SystemExit(f"--add {key}: that run is already in {settings_file}")
         steps = next(iter(runs.values()))["steps"] if runs else 0
         runs[key] = {"return": ret, "steps": steps, "code": "unrecorded", "restored_from": note}
-    curves: dict[Path, list[str]] = {}
+    curves: dict[Path, list[tuple[int, float, int]]] = {}
     curves_file = prefix.with_name(prefix.name + "_curves.csv")
     with open(curves_file, newline="") as f:
         for row in csv.DictReader(f):
             path = workdir / row["method"] / f"seed{row['seed']}" / row["phase"] / "curve.csv"
-            curves.setdefault(path, []).append(f"{row['steps']},{row['return']},{row['episodes']}")
+            point = (int(row["steps"]), float(row["return"]), int(row["episodes"]))
+            curves.setdefault(path, []).append(point)
     write_json(workdir / "settings.json", info["settings"])
-    for path, lines in curves.items():
+    for path, rows in curves.items():
         path.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write_bytes(path, (CURVE_HEADER + "\n".join(lines) + "\n").encode())
+        write_curve(path, rows)
     write_json(workdir / "results.json", runs)
     print(f"{workdir}: {len(runs)} finished run(s), {len(curves)} curve(s) restored")
     return workdir

@@ -78,7 +78,7 @@ def train(key: str, cfg: ExpertConfig, seed: int, workdir: Path, chunks: int) ->
     checkpoint is the model zip (+ normalisation stats)."""
     env_id = env_id_of(key)
     # No dot in the name: with_suffix below would take ".sampled-seed0" for the suffix.
-    ckpt = workdir / f"{demo_file_name(key)[:-4].replace('.', '_')}-seed{seed}"
+    ckpt = workdir / f"{demo_file_name(key).removesuffix('.npz').replace('.', '_')}-seed{seed}"
     stats = ckpt.with_suffix(".stats.npz")
     # Monitor files beside the checkpoint: the training curve (a resumed run starts new ones).
     monitor = f"{ckpt}.monitor"
