@@ -40,14 +40,17 @@ its own), as SB3/rl-zoo3's TRPO needs there.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import sys
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
+from pathlib import Path
 from typing import Any
 
 import torch
 
 from airl_wrappers.data import demos_key, demos_path, env_id_of, manifest
+from airl_wrappers.demonstrations import Demonstrations, DemonstrationsError
 from benchmarks.common import (
     MUJOCO_TRPO,
     POLICY_KWARGS,
@@ -124,6 +127,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="the shipped set ENV:NAME instead of the default (e.g. strong: HalfCheetah's "
         "harder row); outputs are named imitation_<env>_NAME",
     )
+    demos.add_argument(
+        "--demos-file",
+        type=Path,
+        metavar="PATH",
+        help="a demonstrations file of your own (an old set from git history, say), its mean "
+        "return as the expert's; outputs are named imitation_<env>_file-<stem>",
+    )
     add_common_flags(parser)
     return parser
 
@@ -131,6 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    command = "python -m benchmarks.imitation " + " ".join(sys.argv[1:] if argv is None else argv)
     config = replace(ENVS[args.env])
     for name in ("steps", "policy_reward", "entropy_weight", "g_hidden"):
         if getattr(args, name) is not None:
@@ -138,6 +149,8 @@ def main(argv: list[str] | None = None) -> int:
     config.trpo = with_n_steps(config.trpo, args.n_steps, config.n_envs)
     named = f"{args.env}:{args.demos_set}" if args.demos_set else None
     shipped = manifest()
+    if args.demos_file is not None:
+        return run_grid(args, command, config, *file_reference(parser, args, shipped))
     if named and named not in shipped:
         sets = ", ".join(k for k in shipped if env_id_of(k) == args.env) or "none"
         parser.error(
@@ -155,13 +168,48 @@ def main(argv: list[str] | None = None) -> int:
             if missing
             else f"{err} not in manifest"
         )
-    settings = asdict(config) | {"env": args.env, "eval_episodes": args.eval_episodes}
     # Other demonstrations are another grid: the set's key and the return it was shipped with.
-    settings["demonstrations"] = {"key": demos_set, "return": ref["demo_return_mean"]}
+    which = {"key": demos_set, "return": ref["demo_return_mean"]}
+    return run_grid(args, command, config, demos, ref, which, f"_{args.demos_set}" if named else "")
+
+
+def file_reference(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, shipped: dict[str, Any]
+) -> tuple[Path, dict[str, Any], dict[str, Any], str]:
+    """--demos-file: the file, its own return as the expert's beside the env's random level,
+    what names its grid (the file's checksum) and the outputs' suffix."""
+    path: Path = args.demos_file
+    try:
+        returns = Demonstrations.load(path).returns()
+    except (OSError, DemonstrationsError) as err:
+        parser.error(f"--demos-file {path}: {err}")
+    default = shipped.get(demos_key(args.env, False))
+    if default is None:
+        parser.error(f"--demos-file: no shipped set for {args.env} gives its random level")
+    ref = {k: v for k, v in default.items() if k.startswith("random_return")}
+    ref |= {"demo_return_mean": float(returns.mean()), "demo_return_std": float(returns.std())}
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    which = {"file": path.name, "sha256": digest, "return": ref["demo_return_mean"]}
+    return path, ref, which, f"_file-{path.stem}"
+
+
+def run_grid(
+    args: argparse.Namespace,
+    command: str,
+    config: EnvConfig,
+    demos: Path,
+    ref: dict[str, Any],
+    named_by: dict[str, Any],
+    suffix: str,
+) -> int:
+    """Train the requested (method, seed) pairs on ``demos`` and report them against ``ref``'s
+    expert and random returns; ``named_by`` names the demonstrations in the grid's settings."""
+    settings = asdict(config) | {"env": args.env, "eval_episodes": args.eval_episodes}
+    settings["demonstrations"] = named_by
     settings |= optional_airl_kwargs(args)
     torch.set_num_threads(args.threads)  # tiny networks: more threads only contend
     name = f"imitation_{args.env.replace('/', '__')}"
-    grid = Grid(args.workdir, name, settings, name + (f"_{args.demos_set}" if named else ""))
+    grid = Grid(args.workdir, name, settings, name + suffix)
 
     def method(key: str, **airl: Any) -> Callable[[int], Record]:
         def run(seed: int) -> Record:
@@ -213,10 +261,9 @@ def main(argv: list[str] | None = None) -> int:
             "seeds": 0,
             "steps": int(ref.get("expert_steps", 0)) if key == "expert" else 0,  # its training
             "per_seed": [],
-            "source": "manifest",
+            "source": "file" if key == "expert" and "file" in named_by else "manifest",
         }
     levels = {"expert (demonstrations)": high, "random": low}
-    command = "python -m benchmarks.imitation " + " ".join(sys.argv[1:] if argv is None else argv)
     panels = [(f"imitation on {args.env}", series, levels)]
     report(grid, summary, args.out, command, panels, args.seeds)
     return 0

@@ -570,6 +570,27 @@ def test_imitation_sampled_demos_train_on_that_set_in_their_own_grid(
     assert phases[-1].airl is not None and phases[-1].airl["demonstrations"] == sampled
 
 
+def test_imitation_demos_file_trains_on_it_against_its_own_return(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    phases = capture_phases(monkeypatch, imitation)
+    mine = Demonstrations.load(demos_path("Pendulum-v1"))
+    mine = Demonstrations(mine.episodes[:3])
+    path = mine.save(tmp_path / "mine.npz")
+    argv = ["--env", "Pendulum-v1", "--methods", "gail", "--no-progress"]
+    with pytest.raises(_Stop):
+        imitation.main([*argv, "--demos-file", str(path), "--workdir", str(tmp_path / "im")])
+    assert phases[-1].airl is not None and phases[-1].airl["demonstrations"] == str(path)
+    stored = json.loads((tmp_path / "im" / "settings.json").read_text())["demonstrations"]
+    assert stored["file"] == "mine.npz" and len(stored["sha256"]) == 64
+    assert stored["return"] == pytest.approx(float(mine.returns().mean()))
+    with pytest.raises(SystemExit) as exit_info:
+        imitation.main([*argv, "--demos-file", str(tmp_path / "absent.npz")])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert "--demos-file" in err and "absent.npz does not exist" in err
+
+
 def test_imitation_demos_set_names_what_is_shipped(capsys: pytest.CaptureFixture[str]) -> None:
     for extra in (["--demos-set", "nope"], ["--demos-set", "sampled", "--sampled-demos"]):
         with pytest.raises(SystemExit) as exit_info:
