@@ -2,7 +2,8 @@
 
     python -m benchmarks.snapshot_probe runs/X/reward-round*.airl --env airl_wrappers/Ant-v0
 
-No policy is trained. For every reward file, g is evaluated on the expert's demonstrations and
+No policy is trained. For every reward file, g (with the actions taken, for a state-action g)
+is evaluated on the expert's demonstrations and
 on the states of uniformly random actions in ``--env`` (what a fresh learner first visits), and
 compared with the true reward of each step (Pearson's r): over both sets pooled, and over the
 random states alone, where a reward that cannot tell better from worse among a beginner's states
@@ -22,7 +23,7 @@ import csv
 import re
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -34,14 +35,22 @@ from airl_wrappers.metrics import pearson
 from benchmarks.common import LEARNERS, RandomPolicy, load_finished, positive_int
 
 FIELDS = ("round", "pearson_pooled", "pearson_random", "gap", "g_expert", "g_random", "g_std")
-States = tuple[np.ndarray, np.ndarray]  # observations, and the true reward of the step from each
+
+
+class States(NamedTuple):
+    """Visited steps: observations, the actions taken there (a state-action g needs them)
+    and the true reward of each step."""
+
+    obs: np.ndarray
+    acts: np.ndarray
+    rewards: np.ndarray
 
 
 def visited_states(env_id: str, episodes: int, seed: int, policy: Any = None) -> States:
     """The states ``policy`` (deterministic; default uniformly random actions) visits."""
     env = gym.make(env_id)
     policy = policy or RandomPolicy(env.action_space, seed)
-    states, rewards = [], []
+    states, actions, rewards = [], [], []
     for i in range(episodes):
         obs, _ = env.reset(seed=seed + i)
         over = False
@@ -49,10 +58,11 @@ def visited_states(env_id: str, episodes: int, seed: int, policy: Any = None) ->
             action, _ = policy.predict(obs, deterministic=True)
             next_obs, reward, terminated, truncated, _ = env.step(action)
             states.append(obs)
+            actions.append(action)
             rewards.append(float(reward))
             obs, over = next_obs, terminated or truncated
     env.close()
-    return np.asarray(states, dtype=np.float32), np.asarray(rewards)
+    return States(np.asarray(states, np.float32), np.asarray(actions), np.asarray(rewards))
 
 
 def round_of(path: Path) -> int:
@@ -64,21 +74,21 @@ def round_of(path: Path) -> int:
 def probe(path: Path, expert: States, rand: States, learner: States | None) -> dict[str, Any]:
     """One row of ``FIELDS`` (and ``g_learner`` with a learner) for the reward in ``path``."""
     reward = load_reward(path)
-    g_exp, g_rand = reward.g(expert[0]), reward.g(rand[0])
+    g_exp, g_rand = reward.g(expert.obs, expert.acts), reward.g(rand.obs, rand.acts)
     pooled_g = np.concatenate([g_exp, g_rand])
     spread = float(np.std(pooled_g))
     number = round_of(path)
     row = {
         "round": "final" if number == sys.maxsize else number,
-        "pearson_pooled": pearson(pooled_g, np.concatenate([expert[1], rand[1]])),
-        "pearson_random": pearson(g_rand, rand[1]),
+        "pearson_pooled": pearson(pooled_g, np.concatenate([expert.rewards, rand.rewards])),
+        "pearson_random": pearson(g_rand, rand.rewards),
         "gap": (float(g_exp.mean()) - float(g_rand.mean())) / spread if spread else float("nan"),
         "g_expert": float(g_exp.mean()),
         "g_random": float(g_rand.mean()),
         "g_std": spread,
     }
     if learner is not None:
-        row["g_learner"] = float(reward.g(learner[0]).mean())
+        row["g_learner"] = float(reward.g(learner.obs, learner.acts).mean())
     return row
 
 
@@ -98,8 +108,9 @@ def main(argv: list[str] | None = None) -> int:
     demos = load_demonstrations(args.demos or demos_path(args.expert_env or args.env))
     if any(ep.rewards is None for ep in demos.episodes):
         parser.error("the demonstrations hold no rewards to compare g with")
-    expert = (
+    expert = States(
         np.concatenate([ep.obs[:-1] for ep in demos.episodes]).astype(np.float32),
+        np.concatenate([ep.acts for ep in demos.episodes]),
         np.concatenate([ep.rewards for ep in demos.episodes if ep.rewards is not None]),
     )
     rand = visited_states(args.env, args.episodes, args.seed)
@@ -108,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
         policy = load_finished(args.learner, args.env, args.learner_algo)
         learner = visited_states(args.env, args.episodes, args.seed, policy)
         fields.append("g_learner")
-        print(f"learner {args.learner}: true return {learner[1].sum() / args.episodes:.1f}")
+        print(f"learner {args.learner}: true return {learner.rewards.sum() / args.episodes:.1f}")
     rows = [probe(path, expert, rand, learner) for path in sorted(args.rewards, key=round_of)]
     print(" ".join(f"{name:>14}" for name in fields))
     for row in rows:

@@ -756,7 +756,7 @@ def test_snapshot_probe_compares_g_with_the_true_reward_on_expert_and_random_sta
     rows = list(csv.DictReader(out.open()))
     assert [row["round"] for row in rows] == ["2", "final"]  # snapshots first, by round
     # by hand: the random states of the same seeds, g = their cos θ, against their true rewards
-    states, rewards = snapshot_probe.visited_states("Pendulum-v1", 2, 0)
+    states, actions, rewards = snapshot_probe.visited_states("Pendulum-v1", 2, 0)
     assert len(states) == 400  # two 200-step episodes
     cos = states[:, 0]
     pooled = np.concatenate([np.ones(10), cos])
@@ -771,7 +771,19 @@ def test_snapshot_probe_compares_g_with_the_true_reward_on_expert_and_random_sta
     learned = snapshot_probe.visited_states(
         "Pendulum-v1", 2, 0, snapshot_probe.load_finished(learner, "Pendulum-v1")
     )
-    assert row["g_learner"] == pytest.approx(learned[0][:, 0].mean(), abs=1e-5)
+    assert row["g_learner"] == pytest.approx(learned.obs[:, 0].mean(), abs=1e-5)
+    # a state-action g is given the actions taken: here g = a, 0 on the expert's steps
+    sa_net = RewardNet(RewardNetConfig(obs_dim=3, act_dim=1, state_only=False, g_hidden=()))
+    with torch.no_grad():
+        sa_net.g_net[0].weight.copy_(torch.tensor([[0.0, 0.0, 0.0, 1.0]]))
+        sa_net.g_net[0].bias.zero_()
+    sa = save_reward_file(tmp_path / "sa.airl", sa_net, *spaces_)
+    sa_argv = [str(sa), "--env", "Pendulum-v1", "--demos", str(demos), "--episodes", "2"]
+    assert snapshot_probe.main([*sa_argv, "--out", str(out)]) == 0
+    (sa_row,) = csv.DictReader(out.open())
+    assert float(sa_row["g_expert"]) == pytest.approx(0.0, abs=1e-6)
+    assert float(sa_row["g_random"]) == pytest.approx(actions.mean(), abs=1e-5)
+    assert actions.std() > 0.5  # random torques, so g_random is not 0 by accident
     with pytest.raises(SystemExit):  # demonstrations without rewards: nothing to compare with
         bare = Demonstrations([Episode(upright, np.zeros((5, 1), np.float32))])
         snapshot_probe.main(
