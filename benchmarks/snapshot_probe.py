@@ -65,6 +65,19 @@ def visited_states(env_id: str, episodes: int, seed: int, policy: Any = None) ->
     return States(np.asarray(states, np.float32), np.asarray(actions), np.asarray(rewards))
 
 
+def expert_states(path: Path) -> States | None:
+    """The demonstrations' steps as `States`; None if they hold no rewards."""
+    demos = load_demonstrations(path)
+    rewards = [ep.rewards for ep in demos.episodes if ep.rewards is not None]
+    if len(rewards) < len(demos.episodes):
+        return None
+    return States(
+        np.concatenate([ep.obs[:-1] for ep in demos.episodes]).astype(np.float32),
+        np.concatenate([ep.acts for ep in demos.episodes]),
+        np.concatenate(rewards),
+    )
+
+
 def round_of(path: Path) -> int:
     """The snapshot's round from its name; the final reward (no number) sorts last."""
     found = re.search(r"round(\d+)", path.name)
@@ -105,14 +118,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, help="also write the rows to this CSV")
     parser.add_argument("--plot", type=Path, help="also draw r and mean g against the round")
     args = parser.parse_args(argv)
-    demos = load_demonstrations(args.demos or demos_path(args.expert_env or args.env))
-    if any(ep.rewards is None for ep in demos.episodes):
+    expert = expert_states(args.demos or demos_path(args.expert_env or args.env))
+    if expert is None:
         parser.error("the demonstrations hold no rewards to compare g with")
-    expert = States(
-        np.concatenate([ep.obs[:-1] for ep in demos.episodes]).astype(np.float32),
-        np.concatenate([ep.acts for ep in demos.episodes]),
-        np.concatenate([ep.rewards for ep in demos.episodes if ep.rewards is not None]),
-    )
     rand = visited_states(args.env, args.episodes, args.seed)
     learner, fields = None, list(FIELDS)
     if args.learner is not None:
