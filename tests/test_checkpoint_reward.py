@@ -1,0 +1,34 @@
+"""benchmarks.checkpoint_reward: an AIRL checkpoint as the reward file the run would have saved."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from airl_wrappers import load_reward
+from airl_wrappers.data import demos_path
+from benchmarks.checkpoint_reward import main
+from benchmarks.common import Phase, train_phase
+
+
+def test_checkpoint_gives_the_reward_the_run_saved(tmp_path: Path) -> None:
+    trpo = {"n_steps": 256, "batch_size": 256}
+    kinds = {"airl": tmp_path / "saved.airl", "gail": None}
+    for kind, saved in kinds.items():
+        airl = {"demonstrations": str(demos_path("Pendulum-v1")), "discriminator": kind}
+        airl |= {"save_reward_path": str(saved)} if saved else {}
+        phase = Phase("Pendulum-v1", 512, 1, trpo, normalize=False, airl=airl, progress=False)
+        train_phase(tmp_path / kind, phase, seed=0)
+    out = tmp_path / "from_checkpoint.airl"
+    assert (
+        main([str(tmp_path / "airl" / "airl-512.pt"), "--env", "Pendulum-v1", "--out", str(out)])
+        == 0
+    )
+    saved, rebuilt = load_reward(kinds["airl"]), load_reward(out)
+    obs = np.random.default_rng(0).uniform(-1, 1, (50, 3)).astype(np.float32)
+    np.testing.assert_array_equal(rebuilt.g(obs), saved.g(obs))
+    np.testing.assert_array_equal(rebuilt.h(obs), saved.h(obs))
+    with pytest.raises(SystemExit, match="gail run's: its discriminator is no reward"):
+        main([str(tmp_path / "gail" / "airl-512.pt"), "--env", "Pendulum-v1", "--out", str(out)])
