@@ -2,13 +2,13 @@
 
     python -m benchmarks.snapshot_probe runs/X/reward-round*.airl --env airl_wrappers/Ant-v0
 
-No policy is trained. For every reward file, g (with the actions taken, for a state-action g)
-is evaluated on the expert's demonstrations and
-on the states of uniformly random actions in ``--env`` (what a fresh learner first visits), and
-compared with the true reward of each step (Pearson's r): over both sets pooled, and over the
-random states alone, where a reward that cannot tell better from worse among a beginner's states
-gives a fresh learner nothing to climb. ``gap`` is how far the expert's mean g sits above the
-random states', in units of g's spread over both. Snapshot numbers order the rows.
+No policy is trained. For every reward file, g (with the actions taken, for a state-action g) is
+evaluated on the expert's demonstrations and on the states of uniformly random actions in
+``--env`` (what a fresh learner first visits), and compared with the true reward of each step
+(Pearson's r): over both sets pooled, and over the random states alone, where a reward that
+cannot tell better from worse among a beginner's states gives a fresh learner nothing to climb.
+``gap`` is how far the expert's mean g sits above the random states', in units of g's spread
+over both. Snapshot numbers order the rows.
 
 ``--learner DIR`` adds the states of a trained policy (a benchmark phase's directory, such as a
 re-optimisation's ``reopt/``, acting deterministically in ``--env``): its true return and each

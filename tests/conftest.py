@@ -81,6 +81,26 @@ def constant_pendulum_reward(path: Path, value: float) -> Path:
     return save_reward_file(path, net, env.observation_space, env.action_space)
 
 
+def linear_pendulum_reward(path: Path, weights: list[float]) -> Path:
+    """A Pendulum reward file whose g is ``weights`` · s (3 weights, state-only) or
+    ``weights`` · (s, a) (4 weights, state-action), with no bias; h keeps its initial weights."""
+    import torch
+
+    from airl_wrappers.reward_file import save_reward_file
+    from airl_wrappers.reward_net import RewardNet, RewardNetConfig
+
+    env = gym.make("Pendulum-v1")
+    config = RewardNetConfig(3, 1, state_only=len(weights) == 3, g_hidden=())
+    net = RewardNet(config)
+    with torch.no_grad():
+        layer = net.g_net[0]
+        assert isinstance(layer, torch.nn.Linear)
+        layer.weight.copy_(torch.tensor([weights]))
+        layer.bias.zero_()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return save_reward_file(path, net, env.observation_space, env.action_space)
+
+
 def pendulum_controller(obs: np.ndarray) -> np.ndarray:
     """A crude energy-pumping swing-up: good enough to differ from a random policy."""
     cos, sin, vel = obs

@@ -47,6 +47,7 @@ from benchmarks import (
 from benchmarks.common import Phase, read_curve, train_phase
 from benchmarks.grid import Grid
 from benchmarks.maze_metrics import arena, reward_metrics
+from tests.conftest import linear_pendulum_reward
 
 SUMMARY_KEYS = {"mean", "std", "normalized", "seeds", "steps"}
 
@@ -733,13 +734,8 @@ def test_snapshot_probe_compares_g_with_the_true_reward_on_expert_and_random_sta
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     env = gym.make("Pendulum-v1")
-    net = RewardNet(RewardNetConfig(obs_dim=3, act_dim=1, g_hidden=()))
-    with torch.no_grad():
-        net.g_net[0].weight.copy_(torch.tensor([[1.0, 0.0, 0.0]]))  # g = cos θ
-        net.g_net[0].bias.zero_()
-    spaces_ = (env.observation_space, env.action_space)
-    final = save_reward_file(tmp_path / "reward.airl", net, *spaces_)
-    early = save_reward_file(tmp_path / "reward-round00002.airl", net, *spaces_)
+    final = linear_pendulum_reward(tmp_path / "reward.airl", [1.0, 0.0, 0.0])  # g = cos θ
+    early = linear_pendulum_reward(tmp_path / "reward-round00002.airl", [1.0, 0.0, 0.0])
     upright = np.tile([1.0, 0.0, 0.0], (6, 1)).astype(np.float32)  # the expert stands upright
     episode = Episode(upright, np.zeros((5, 1), np.float32), np.zeros(5))
     demos = Demonstrations([episode, episode]).save(tmp_path / "demos.npz")
@@ -773,11 +769,7 @@ def test_snapshot_probe_compares_g_with_the_true_reward_on_expert_and_random_sta
     )
     assert row["g_learner"] == pytest.approx(learned.obs[:, 0].mean(), abs=1e-5)
     # a state-action g is given the actions taken: here g = a, 0 on the expert's steps
-    sa_net = RewardNet(RewardNetConfig(obs_dim=3, act_dim=1, state_only=False, g_hidden=()))
-    with torch.no_grad():
-        sa_net.g_net[0].weight.copy_(torch.tensor([[0.0, 0.0, 0.0, 1.0]]))
-        sa_net.g_net[0].bias.zero_()
-    sa = save_reward_file(tmp_path / "sa.airl", sa_net, *spaces_)
+    sa = linear_pendulum_reward(tmp_path / "sa.airl", [0.0, 0.0, 0.0, 1.0])
     sa_argv = [str(sa), "--env", "Pendulum-v1", "--demos", str(demos), "--episodes", "2"]
     assert snapshot_probe.main([*sa_argv, "--out", str(out)]) == 0
     (sa_row,) = csv.DictReader(out.open())

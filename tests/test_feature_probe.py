@@ -4,27 +4,19 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 import pytest
-import torch
 
 from airl_wrappers import Demonstrations, Episode, load_reward
-from airl_wrappers.reward_file import save_reward_file
-from airl_wrappers.reward_net import RewardNet, RewardNetConfig
 from benchmarks.feature_probe import feature_rows, main
 from benchmarks.snapshot_probe import expert_states, visited_states
+from tests.conftest import linear_pendulum_reward
 
 
 def test_feature_rows_match_the_states_by_hand(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    env = gym.make("Pendulum-v1")
-    net = RewardNet(RewardNetConfig(obs_dim=3, act_dim=1, g_hidden=()))
-    with torch.no_grad():
-        net.g_net[0].weight.copy_(torch.tensor([[1.0, 0.0, 2.0]]))  # g = cos θ + 2 θ̇
-        net.g_net[0].bias.zero_()
-    path = save_reward_file(tmp_path / "r.airl", net, env.observation_space, env.action_space)
+    path = linear_pendulum_reward(tmp_path / "r.airl", [1.0, 0.0, 2.0])  # g = cos θ + 2 θ̇
     upright = np.tile([1.0, 0.0, 0.5], (6, 1)).astype(np.float32)
     demos = Demonstrations([Episode(upright, np.zeros((5, 1), np.float32), np.ones(5))])
     demos_file = demos.save(tmp_path / "demos.npz")
