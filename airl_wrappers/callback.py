@@ -116,7 +116,8 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             scored 0.71, and 1e-2 (a smooth ramp that misses the goal) 0.42. On Swimmer-v5,
             whose observations span several units, 1e-3 stalled 4 of 5 seeds at 0.2–0.4 of
             the expert (mean 0.41), where 0 reached 0.86 (500k steps, docs/faq.md); on three
-            validation envs (mazes, Pendulum, the authors' ant) 1e-3 scored 0.72 and 0 0.45.
+            validation envs (mazes, Pendulum, the authors' ant) 1e-3 scored 0.72, 1e-4 0.64
+            and 0 0.45.
         replay_current_share: share of each discriminator batch drawn from the newest
             rollout (the rest uniform over the replay); ``None`` samples all uniformly.
         absorbing: absorbing states (Kostrikov et al., 2019) for episodes that truly
