@@ -130,7 +130,7 @@ SETTINGS: dict[str, dict[str, Any]] = {
     "alpha0.1-reopt-entropy": {"snapshot_of": "chosen-g-bounds-alpha0.1", "round": None}
     | {"reopt_entropy_weight": 0.1},
     # Session 20's N: the defaults without the gradient penalty (it stalls Swimmer's AIRL),
-    # and M, a tenth of it; chosen on these mazes, Pendulum's selection seeds and the ant.
+    # and M, a tenth of it; scored on these mazes, Pendulum's selection seeds and the ant.
     "alpha0.1-gp0": PACKAGE_DEFAULTS | {"disc_grad_penalty": 0.0},
     "alpha0.1-gp1e-4": PACKAGE_DEFAULTS | {"disc_grad_penalty": 1e-4},
 }
