@@ -8,6 +8,7 @@ returns and advantages, which SB3 computed before ``on_rollout_end``.
 
 from __future__ import annotations
 
+import math
 import os
 import warnings
 from collections.abc import Sequence
@@ -118,6 +119,13 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             the expert (mean 0.41), where 0 reached 0.86 (500k steps, docs/faq.md); on three
             validation envs (mazes, Pendulum, the authors' ant) 1e-3 scored 0.72, 1e-4 0.64
             and 0 0.45.
+        disc_log_pi_floor: the lowest log π(a|s), in nats per action dimension (a Box's
+            width; 1 for Discrete), that the discriminator's logit f − log π uses; ``None``
+            uses log π as it is. A policy whose mass has left every expert action (Swimmer's
+            stalled runs: a Gaussian mean at −4 beyond the −1 bound, log π of the expert's
+            actions −80 to −590) is told apart by −log π alone; the loss saturates and f,
+            and so g, stops learning. Near the expert's actions log π is far above −5 a
+            dimension, so a floor there leaves AIRL's optimum alone.
         replay_current_share: share of each discriminator batch drawn from the newest
             rollout (the rest uniform over the replay); ``None`` samples all uniformly.
         absorbing: absorbing states (Kostrikov et al., 2019) for episodes that truly
@@ -175,6 +183,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         disc_lr: float = 1e-3,
         disc_weight_decay: float = 0.0,
         disc_grad_penalty: float = 1e-3,
+        disc_log_pi_floor: float | None = None,
         replay_current_share: float | None = None,
         absorbing: bool = True,
         absorbing_weight: Literal["episode", "horizon"] = "horizon",
@@ -209,6 +218,13 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         self.disc_lr = disc_lr
         self.disc_weight_decay = disc_weight_decay
         self.disc_grad_penalty = float(disc_grad_penalty)
+        if disc_log_pi_floor is not None and not -math.inf < disc_log_pi_floor < 0:
+            raise ValueError(
+                f"disc_log_pi_floor must be a finite number < 0 (nats per action dimension) or "
+                f"None, got {disc_log_pi_floor}: log π of a Discrete action is at most 0, so a "
+                "floor at or above 0 would erase it"
+            )
+        self.disc_log_pi_floor = None if disc_log_pi_floor is None else float(disc_log_pi_floor)
         if replay_current_share is not None and not 0.0 <= replay_current_share <= 1.0:
             raise ValueError(f"replay_current_share must be in [0, 1], got {replay_current_share}")
         self.replay_current_share = replay_current_share

@@ -20,6 +20,7 @@ from airl_wrappers.policy_log_prob import policy_log_prob, uses_clipped_log_pi
 from airl_wrappers.recorder import RolloutRecorder
 from airl_wrappers.replay import Rollout, RolloutReplay, draw
 from airl_wrappers.reward_net import GAILNet, RewardNet
+from airl_wrappers.spaces import action_factors
 
 
 class DiscriminatorRounds:
@@ -40,6 +41,7 @@ class DiscriminatorRounds:
     disc_updates: int | None
     disc_sample_ratio: float
     disc_batch_size: int
+    disc_log_pi_floor: float | None
     replay_current_share: float | None
     model: Any
 
@@ -74,6 +76,10 @@ class DiscriminatorRounds:
             rows, ("obs", "g_acts", "next_obs", "terminated", "absorbing")
         )
         log_pi = self._log_pi(rows)
+        if self.disc_log_pi_floor is not None:
+            # Below the floor, −log π alone would tell the classes apart and saturate the loss,
+            # leaving f without a gradient (docs/results.md, session 21).
+            log_pi = log_pi.clamp(min=self.disc_log_pi_floor * action_factors(self.act_space))
         # The absorbing state's action: one (log π = 0), or, with absorbing_log_pi="mean", the
         # policy's mean log π over its live rows, so r_abs is on the scale of g (which absorbs
         # log π's scale); set in `train_discriminator`, the same for both classes.

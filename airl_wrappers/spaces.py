@@ -39,6 +39,11 @@ def action_dim(space: spaces.Space[Any]) -> int:
     return int(np.prod(space.shape))
 
 
+def action_factors(space: spaces.Space[Any]) -> int:
+    """How many independent factors log π(a|s) sums over: 1 for Discrete, a Box's width."""
+    return 1 if isinstance(space, spaces.Discrete) else action_dim(space)
+
+
 def flatten_obs(space: spaces.Space[Any], obs: np.ndarray) -> np.ndarray:
     """Observations as a float32 matrix (N, obs_dim)."""
     return np.asarray(obs, dtype=np.float32).reshape(-1, obs_dim(space))

@@ -133,6 +133,8 @@ SETTINGS: dict[str, dict[str, Any]] = {
     # and M, a tenth of it; scored on these mazes, Pendulum's selection seeds and the ant.
     "alpha0.1-gp0": PACKAGE_DEFAULTS | {"disc_grad_penalty": 0.0},
     "alpha0.1-gp1e-4": PACKAGE_DEFAULTS | {"disc_grad_penalty": 1e-4},
+    # Session 21's F: the defaults with log π floored at −5 a dimension in the logit.
+    "alpha0.1-floor5": PACKAGE_DEFAULTS | {"disc_log_pi_floor": -5.0},
 }
 
 

@@ -22,6 +22,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 import airl_wrappers.data
 import airl_wrappers.envs  # noqa: F401  (registers the maze)
 from airl_wrappers import (
+    AIRLCallback,
     Demonstrations,
     Episode,
     SpaceMismatchError,
@@ -950,3 +951,16 @@ def test_mutation_units_cover_every_core_module_and_tally_by_hand() -> None:
         "| b | 3 | 2 | 0 | 1 | 66.7 |",
         "| **all** | 5 | 3 | 1 | 1 | 60.0 |",
     ]
+
+
+def test_every_discriminator_flag_reaches_the_callback_under_its_own_name() -> None:
+    import argparse
+    import inspect
+
+    from benchmarks.common import AIRL_FLAGS, add_common_flags, optional_airl_kwargs
+
+    parser = argparse.ArgumentParser()
+    add_common_flags(parser)
+    args = parser.parse_args(["--disc-log-pi-floor", "-5", "--disc-grad-penalty", "0"])
+    assert optional_airl_kwargs(args) == {"disc_log_pi_floor": -5.0, "disc_grad_penalty": 0.0}
+    assert set(AIRL_FLAGS) <= set(inspect.signature(AIRLCallback).parameters)

@@ -177,6 +177,9 @@ def test_running_scaling_tracks_expert_and_policy_and_resumes(
         ({"replay": "all"}, "replay must be"),
         ({"absorbing_lr_scale": 0}, "absorbing_lr_scale must be a finite number > 0, got 0"),
         ({"absorbing_lr_scale": float("nan")}, "absorbing_lr_scale must be"),
+        ({"disc_log_pi_floor": 0.0}, "disc_log_pi_floor must be a finite number < 0"),
+        ({"disc_log_pi_floor": float("-inf")}, "disc_log_pi_floor must be a finite number"),
+        ({"disc_log_pi_floor": float("nan")}, "disc_log_pi_floor must be a finite number"),
     ],
 )
 def test_bad_options_are_named(

@@ -198,3 +198,30 @@ def test_the_replay_samples_with_the_callbacks_own_generator(
     learn(model, airl, rollouts=2)
     assert len(generators) == 2 and all(g is airl.generator for g in generators)
     assert airl.uses_absorbing == absorbing
+
+
+@pytest.mark.parametrize("floor", [None, -5.0])
+def test_the_log_pi_floor_lifts_only_the_rows_below_it(
+    pendulum_demos: Demonstrations, floor: float | None
+) -> None:
+    airl, _ = spied(pendulum_demos, disc_log_pi_floor=floor)
+    assert airl.model is not None
+    with torch.no_grad():  # a narrow policy: expert actions far from its mean, log π ≪ −5
+        airl.model.policy.log_std.fill_(-1.5)
+    rows = {k: v[:200].copy() for k, v in airl.expert.items()}
+    rows["pi_acts"][:100] = 0.0  # near the untrained policy's mean: log π > −5
+    raw = airl._log_pi(rows)
+    assert (raw < -5).any() and (raw > -5).any()
+    got = airl._batch(rows).log_pi
+    expected = raw if floor is None else torch.where(raw < -5.0, torch.full_like(raw, -5.0), raw)
+    torch.testing.assert_close(got, expected)
+
+
+def test_the_log_pi_floor_counts_nats_per_action_dimension(
+    pendulum_demos: Demonstrations,
+) -> None:
+    airl, _ = spied(pendulum_demos, disc_log_pi_floor=-2.0)
+    airl.act_space = spaces.Box(-1.0, 1.0, (3,))  # the floor of a 3-wide action: −6 in all
+    rows = {k: v[:3] for k, v in airl.expert.items()}
+    airl._log_pi = lambda rows: torch.tensor([-30.0, -6.5, -5.5])  # type: ignore[method-assign]
+    torch.testing.assert_close(airl._batch(rows).log_pi, torch.tensor([-6.0, -6.0, -5.5]))

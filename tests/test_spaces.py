@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 from gymnasium import spaces
 
 from airl_wrappers.errors import SpaceMismatchError
-from airl_wrappers.spaces import check_spaces_match, space_from_dict, space_to_dict, spaces_differ
+from airl_wrappers.spaces import (
+    action_factors,
+    check_spaces_match,
+    space_from_dict,
+    space_to_dict,
+    spaces_differ,
+)
 
 BOX = spaces.Box(-1.0, 1.0, (2,), np.float32)
 
@@ -32,3 +40,13 @@ def test_mismatch_error_names_the_space_and_the_fix() -> None:
 def test_space_round_trips_through_its_json_form(space: spaces.Space) -> None:  # type: ignore[type-arg]
     again = space_from_dict(space_to_dict(space))
     assert again == space and spaces_differ(space, again) is None
+
+
+@pytest.mark.parametrize(
+    ("space", "factors"),
+    [(spaces.Discrete(4), 1), (spaces.Box(-1, 1, (2,)), 2), (spaces.Box(-1, 1, (2, 3)), 6)],
+)
+def test_log_pi_sums_over_one_factor_per_box_entry_and_one_for_discrete(
+    space: spaces.Space[Any], factors: int
+) -> None:
+    assert action_factors(space) == factors
