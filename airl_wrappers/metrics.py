@@ -36,6 +36,19 @@ Transitions = tuple[np.ndarray, np.ndarray, np.ndarray]
 Draws = tuple[np.ndarray, np.ndarray, np.ndarray | None]
 
 
+def auc(positive: npt.ArrayLike, negative: npt.ArrayLike) -> float:
+    """The chance that a random ``positive`` score lies above a random ``negative`` one (ties
+    count half): the area under the ROC curve of a classifier that says "positive" above a
+    threshold. 1 separates perfectly, 0.5 not at all, below 0.5 ranks the classes backwards."""
+    pos, neg = np.asarray(positive, np.float64).ravel(), np.asarray(negative, np.float64).ravel()
+    if not (len(pos) and len(neg)):
+        raise ValueError("auc needs at least one score in each class")
+    order = np.sort(neg)
+    below = np.searchsorted(order, pos, side="left")
+    ties = np.searchsorted(order, pos, side="right") - below
+    return float((below + 0.5 * ties).sum() / (len(pos) * len(neg)))
+
+
 def _tile(x: np.ndarray, k: int) -> np.ndarray:
     return np.tile(x, (k,) + (1,) * (x.ndim - 1))
 

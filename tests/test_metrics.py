@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 import airl_wrappers
 from airl_wrappers import tabular
-from airl_wrappers.metrics import canonicalize, epic_distance, pearson
+from airl_wrappers.metrics import auc, canonicalize, epic_distance, pearson
 
 GAMMA = 0.9
 
@@ -50,6 +50,18 @@ def test_pearson_is_still_importable_from_tabular_and_the_package() -> None:
     assert tabular.pearson is pearson
     assert airl_wrappers.pearson is pearson
     assert airl_wrappers.epic_distance is epic_distance
+
+
+# --- auc ----------------------------------------------------------------------------------
+
+
+def test_auc_counts_the_pairs_ranked_right_with_ties_as_half() -> None:
+    # pairs (p, n): 3 > 1, 3 > 2, 3 = 3 (half), 0 < all three -> (1 + 1 + 0.5 + 0) / 6
+    assert auc([3.0, 0.0], [1.0, 2.0, 3.0]) == pytest.approx(2.5 / 6)
+    assert auc([5.0, 6.0], [1.0, 2.0]) == 1.0
+    assert auc([1.0, 2.0], [5.0, 6.0]) == 0.0
+    with pytest.raises(ValueError, match="each class"):
+        auc([], [1.0])
 
 
 # --- the hand-computed example ------------------------------------------------------------
