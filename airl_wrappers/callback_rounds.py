@@ -76,10 +76,6 @@ class DiscriminatorRounds:
             rows, ("obs", "g_acts", "next_obs", "terminated", "absorbing")
         )
         log_pi = self._log_pi(rows)
-        if self.disc_log_pi_floor is not None:
-            # Below the floor, −log π alone would tell the classes apart and saturate the loss,
-            # leaving f without a gradient (docs/results.md, session 21).
-            log_pi = log_pi.clamp(min=self.disc_log_pi_floor * action_factors(self.act_space))
         # The absorbing state's action: one (log π = 0), or, with absorbing_log_pi="mean", the
         # policy's mean log π over its live rows, so r_abs is on the scale of g (which absorbs
         # log π's scale); set in `train_discriminator`, the same for both classes.
@@ -99,12 +95,21 @@ class DiscriminatorRounds:
         policy = self._batch(
             self.replay.sample(n * size, self.generator, self.replay_current_share)
         )
+        totals = {
+            f"{name}_neg_log_pi": _live_mean(-b.log_pi, b)
+            for name, b in (("expert", expert), ("policy", policy))
+        }
+        if self.disc_log_pi_floor is not None:
+            # Below the floor, −log π alone would tell the classes apart and saturate the loss,
+            # leaving f without a gradient (docs/results.md, session 21).
+            floor = self.disc_log_pi_floor * action_factors(self.act_space)
+            for batch in (expert, policy):
+                batch.log_pi = batch.log_pi.clamp(min=floor)
         if self.absorbing_log_pi == "mean":
             live = policy.absorbing == 0
             mean = policy.log_pi[live].mean() if live.any() else policy.log_pi.new_zeros(())
             for batch in (expert, policy):
                 batch.log_pi = torch.where(batch.absorbing.bool(), mean, batch.log_pi)
-        totals: dict[str, float] = {}
         for i in range(n):
             rows = slice(i * size, (i + 1) * size)
             for key, value in self.trainer.step(expert.rows(rows), policy.rows(rows)).items():
@@ -124,3 +129,9 @@ class DiscriminatorRounds:
         if np.ptp(env_reward) > 0 and np.ptp(g) > 0:
             out["g_env_reward_corr"] = pearson(g, env_reward)
         return out
+
+
+def _live_mean(values: torch.Tensor, batch: Batch) -> float:
+    """Mean over the rows that are not absorbing (0 if there are none)."""
+    live = batch.absorbing == 0
+    return float(values[live].mean()) if live.any() else 0.0

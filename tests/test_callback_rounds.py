@@ -200,28 +200,48 @@ def test_the_replay_samples_with_the_callbacks_own_generator(
     assert airl.uses_absorbing == absorbing
 
 
+def _fixed_log_pi(rows: dict[str, np.ndarray]) -> torch.Tensor:
+    """−30 to 2 nats over the rows, in order: both sides of a −5 floor."""
+    return torch.linspace(-30.0, 2.0, len(rows["obs"]))
+
+
 @pytest.mark.parametrize("floor", [None, -5.0])
-def test_the_log_pi_floor_lifts_only_the_rows_below_it(
+def test_the_log_pi_floor_lifts_only_the_rows_below_it_and_the_metrics_see_log_pi_as_it_is(
     pendulum_demos: Demonstrations, floor: float | None
 ) -> None:
-    airl, _ = spied(pendulum_demos, disc_log_pi_floor=floor)
-    assert airl.model is not None
-    with torch.no_grad():  # a narrow policy: expert actions far from its mean, log π ≪ −5
-        airl.model.policy.log_std.fill_(-1.5)
-    rows = {k: v[:200].copy() for k, v in airl.expert.items()}
-    rows["pi_acts"][:100] = 0.0  # near the untrained policy's mean: log π > −5
-    raw = airl._log_pi(rows)
-    assert (raw < -5).any() and (raw > -5).any()
-    got = airl._batch(rows).log_pi
-    expected = raw if floor is None else torch.where(raw < -5.0, torch.full_like(raw, -5.0), raw)
-    torch.testing.assert_close(got, expected)
+    airl, spy = spied(pendulum_demos, disc_updates=2, disc_batch_size=8, disc_log_pi_floor=floor)
+    learn(airl.model, airl)  # one round fills the replay
+    airl._log_pi = _fixed_log_pi  # type: ignore[method-assign]
+    spy.batches.clear()
+    metrics = airl.train_discriminator()
+    raw = torch.linspace(-30.0, 2.0, 16)  # 2 steps of 8 rows, for each class
+    expected = raw if floor is None else raw.clamp(min=-5.0)
+    for which in (0, 1):  # expert rows, then policy rows
+        got = torch.cat([batches[which].log_pi for batches in spy.batches])
+        torch.testing.assert_close(got, expected)
+    # what the policy's density alone says, before any floor: −mean(raw) = 14 nats
+    assert metrics["expert_neg_log_pi"] == pytest.approx(14.0)
+    assert metrics["policy_neg_log_pi"] == pytest.approx(14.0)
 
 
 def test_the_log_pi_floor_counts_nats_per_action_dimension(
     pendulum_demos: Demonstrations,
 ) -> None:
-    airl, _ = spied(pendulum_demos, disc_log_pi_floor=-2.0)
+    airl, spy = spied(pendulum_demos, disc_updates=1, disc_batch_size=3, disc_log_pi_floor=-2.0)
+    learn(airl.model, airl)
     airl.act_space = spaces.Box(-1.0, 1.0, (3,))  # the floor of a 3-wide action: −6 in all
-    rows = {k: v[:3] for k, v in airl.expert.items()}
     airl._log_pi = lambda rows: torch.tensor([-30.0, -6.5, -5.5])  # type: ignore[method-assign]
-    torch.testing.assert_close(airl._batch(rows).log_pi, torch.tensor([-6.0, -6.0, -5.5]))
+    spy.batches.clear()
+    airl.train_discriminator()
+    torch.testing.assert_close(spy.batches[0][0].log_pi, torch.tensor([-6.0, -6.0, -5.5]))
+
+
+def test_the_log_pi_metric_leaves_out_absorbing_rows() -> None:
+    from airl_wrappers.callback_rounds import _live_mean
+    from airl_wrappers.discriminator import Batch
+
+    rows = torch.zeros(3, 1)
+    batch = Batch(rows, rows, rows, torch.zeros(3), torch.zeros(3), torch.tensor([0.0, 1.0, 0.0]))
+    assert _live_mean(torch.tensor([2.0, 100.0, 4.0]), batch) == pytest.approx(3.0)
+    none_live = Batch(rows, rows, rows, torch.zeros(3), torch.zeros(3), torch.ones(3))
+    assert _live_mean(torch.tensor([2.0, 100.0, 4.0]), none_live) == 0.0
