@@ -6,7 +6,8 @@ A fresh learner with the task's settings (``benchmarks.transfer``'s TRPO, rollou
 observation normalisation) on ``LearnedRewardWrapper(test env, REWARD)``, scored by true return
 on the test env (deterministic actions), as ``transfer`` scores its ``airl_*`` methods.
 ``--env`` re-optimises on another env instead (the training env, to tell a reward that does not
-transfer from one that does not re-optimise at all).
+transfer from one that does not re-optimise at all). ``--imitation ENV`` takes the learner of
+``benchmarks.imitation``'s ENV instead of a task's, on ENV itself (Table 2's rewards).
 Resumable: the same command continues from the last checkpoint.
 """
 
@@ -18,13 +19,16 @@ from pathlib import Path
 import torch
 
 from benchmarks.common import Phase, positive_int, train_phase, true_return
+from benchmarks.imitation import ENVS
 from benchmarks.transfer import TASKS
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.reopt_probe")
     parser.add_argument("reward", type=Path)
-    parser.add_argument("--task", required=True, choices=sorted(TASKS))
+    which = parser.add_mutually_exclusive_group(required=True)
+    which.add_argument("--task", choices=sorted(TASKS))
+    which.add_argument("--imitation", choices=sorted(ENVS), help="an imitation env's learner")
     parser.add_argument("--env", help="re-optimise on this env (default: the task's test env)")
     parser.add_argument("--steps", type=positive_int, help="default: the task's transfer steps")
     parser.add_argument("--seed", type=int, default=1, help="the learner's (transfer: seed + 1)")
@@ -33,14 +37,22 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if not args.reward.is_file():
         parser.error(f"no reward file {args.reward}")
-    task = TASKS[args.task]
-    env_id = args.env or task.test_id
+    if args.imitation is not None:
+        if args.env not in (None, args.imitation):
+            parser.error("--imitation re-optimises on its own env; leave --env out")
+        env_id, config = args.imitation, ENVS[args.imitation]
+        learner = (config.steps, config.n_envs, config.trpo, config.normalize)
+    else:
+        task = TASKS[args.task]
+        env_id = args.env or task.test_id
+        learner = (task.transfer_steps, task.n_envs, task.trpo, task.normalize)
+    default_steps, n_envs, trpo, normalize = learner
     phase = Phase(
         env_id,
-        args.steps or task.transfer_steps,
-        task.n_envs,
-        task.trpo,
-        normalize=task.normalize,
+        args.steps or default_steps,
+        n_envs,
+        trpo,
+        normalize=normalize,
         reward=args.reward,
         progress=False,
     )

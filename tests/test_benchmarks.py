@@ -964,3 +964,18 @@ def test_every_discriminator_flag_reaches_the_callback_under_its_own_name() -> N
     args = parser.parse_args(["--disc-log-pi-floor", "-5", "--disc-grad-penalty", "0"])
     assert optional_airl_kwargs(args) == {"disc_log_pi_floor": -5.0, "disc_grad_penalty": 0.0}
     assert set(AIRL_FLAGS) <= set(inspect.signature(AIRLCallback).parameters)
+
+
+def test_reopt_probe_takes_an_imitation_envs_learner_on_that_env(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    reward = linear_pendulum_reward(tmp_path / "r.airl", [1.0, 0.0, 0.0])
+    work = tmp_path / "w"
+    argv = [str(reward), "--imitation", "Pendulum-v1", "--steps", "2000", "--workdir", str(work)]
+    assert reopt_probe.main([*argv, "--eval-episodes", "1"]) == 0
+    assert "on Pendulum-v1: re-optimised true return" in capsys.readouterr().out
+    model = TRPO.load(work / "reopt" / "model.zip")  # imitation's Pendulum learner: 4 x 500, γ 0.9
+    assert (model.n_envs, model.n_steps, model.gamma) == (4, 500, 0.9)
+    with pytest.raises(SystemExit) as exit_info:
+        reopt_probe.main([*argv, "--env", "CartPole-v1"])
+    assert exit_info.value.code == 2 and "leave --env out" in capsys.readouterr().err
