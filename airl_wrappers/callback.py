@@ -125,7 +125,9 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             stalled runs: a Gaussian mean at −4 beyond the −1 bound, log π of the expert's
             actions −80 to −590) is told apart by −log π alone; the loss saturates and f,
             and so g, stops learning. Near the expert's actions log π is far above −5 a
-            dimension, so a floor there leaves AIRL's optimum alone.
+            dimension, so a floor there leaves AIRL's optimum alone. −5 made Swimmer's f rank
+            the expert first (AUC 0.79–0.84 against 0.23–0.44), but its AIRL policy still
+            stalled; on the validation envs it scored 0.70 against 0.72 without (session 21).
         replay_current_share: share of each discriminator batch drawn from the newest
             rollout (the rest uniform over the replay); ``None`` samples all uniformly.
         absorbing: absorbing states (Kostrikov et al., 2019) for episodes that truly
