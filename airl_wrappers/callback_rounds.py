@@ -96,7 +96,7 @@ class DiscriminatorRounds:
             self.replay.sample(n * size, self.generator, self.replay_current_share)
         )
         totals = {
-            f"{name}_neg_log_pi": _live_mean(-b.log_pi, b)
+            f"{name}_neg_log_pi": float(-_live_mean(b.log_pi, b))
             for name, b in (("expert", expert), ("policy", policy))
         }
         if self.disc_log_pi_floor is not None:
@@ -106,8 +106,7 @@ class DiscriminatorRounds:
             for batch in (expert, policy):
                 batch.log_pi = batch.log_pi.clamp(min=floor)
         if self.absorbing_log_pi == "mean":
-            live = policy.absorbing == 0
-            mean = policy.log_pi[live].mean() if live.any() else policy.log_pi.new_zeros(())
+            mean = _live_mean(policy.log_pi, policy)
             for batch in (expert, policy):
                 batch.log_pi = torch.where(batch.absorbing.bool(), mean, batch.log_pi)
         for i in range(n):
@@ -131,7 +130,7 @@ class DiscriminatorRounds:
         return out
 
 
-def _live_mean(values: torch.Tensor, batch: Batch) -> float:
-    """Mean over the rows that are not absorbing (0 if there are none)."""
+def _live_mean(values: torch.Tensor, batch: Batch) -> torch.Tensor:
+    """Mean of ``values`` over ``batch``'s rows that are not absorbing (0 if there are none)."""
     live = batch.absorbing == 0
-    return float(values[live].mean()) if live.any() else 0.0
+    return values[live].mean() if live.any() else values.new_zeros(())

@@ -242,6 +242,6 @@ def test_the_log_pi_metric_leaves_out_absorbing_rows() -> None:
 
     rows = torch.zeros(3, 1)
     batch = Batch(rows, rows, rows, torch.zeros(3), torch.zeros(3), torch.tensor([0.0, 1.0, 0.0]))
-    assert _live_mean(torch.tensor([2.0, 100.0, 4.0]), batch) == pytest.approx(3.0)
+    assert float(_live_mean(torch.tensor([2.0, 100.0, 4.0]), batch)) == pytest.approx(3.0)
     none_live = Batch(rows, rows, rows, torch.zeros(3), torch.zeros(3), torch.ones(3))
-    assert _live_mean(torch.tensor([2.0, 100.0, 4.0]), none_live) == 0.0
+    assert float(_live_mean(torch.tensor([2.0, 100.0, 4.0]), none_live)) == 0.0
