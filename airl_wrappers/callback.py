@@ -10,14 +10,12 @@ from __future__ import annotations
 
 import math
 import os
-import warnings
 from collections.abc import Sequence
 from typing import Any, Literal
 
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
-from stable_baselines3.common.vec_env import VecNormalize, unwrap_vec_normalize
 
 from airl_wrappers.callback_relabel import DIVERGED, BufferRelabel
 from airl_wrappers.callback_setup import RewardModelSetup
@@ -25,18 +23,15 @@ from airl_wrappers.callback_state import CallbackState, snapshot_path
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import DiscriminatorTrainer
 from airl_wrappers.errors import (
-    HORIZON_MESSAGE,
     UnsupportedAlgorithmError,
-    VariableHorizonWarning,
     one_of,
     require_finite,
     require_number,
 )
-from airl_wrappers.formats import load_demonstrations, resolve_time_limits
+from airl_wrappers.formats import load_demonstrations
 from airl_wrappers.obs_scaling import ObsScaling, RunningMoments, check_obs_scaling
-from airl_wrappers.replay import Rollout, RolloutReplay, rollout_rows, with_absorbing_rows
-from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig
-from airl_wrappers.spaces import check_supported
+from airl_wrappers.replay import RolloutReplay, rollout_rows, with_absorbing_rows
+from airl_wrappers.reward_net import GAILNet, RewardNet
 
 
 class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback):
@@ -261,27 +256,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
                 f"{type(self.model).__name__}: its replay buffer holds no rollout to relabel. "
                 "Use sb3_contrib.TRPO or stable_baselines3.PPO."
             )
-        self.obs_space, self.act_space = self.model.observation_space, self.model.action_space
-        check_supported(self.obs_space, self.act_space)
-        self.demonstrations.validate(self.obs_space, self.act_space)
-        env = self.algo.get_env()
-        assert env is not None, "the model has no environment"
-        spec = env.get_attr("spec", [0])[0]
-        self.time_limit: int | None = getattr(spec, "max_episode_steps", None)
-        if self.demonstrations.metadata.get("unsure_ends"):  # imitation's terminal=True at a limit
-            self.demonstrations = resolve_time_limits(self.demonstrations, self.time_limit)
-        self.vec_normalize: VecNormalize | None = unwrap_vec_normalize(env)
-        self.device = self.model.device
-        if self.reward_net is None:
-            pending = self._pending_state
-            config = RewardNetConfig.from_dict(pending["config"]) if pending else self._new_config()
-            self._check_fits(config)  # before a loaded state's weights meet the wrong shapes
-            self._build(config)
-        assert self.reward_net is not None
-        self.expert: Rollout = self._expert_rows()
-        if not self.uses_absorbing and self.expert["terminated"].any():
-            self._warn_horizon()
-        self._allocate()
+        self._set_up_run()
 
     # --- during the rollout --------------------------------------------------------------
     def _on_rollout_start(self) -> None:
@@ -291,11 +266,6 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         if self.recorder.step(self.locals) and not self.uses_absorbing:
             self._warn_horizon()
         return True
-
-    def _warn_horizon(self) -> None:
-        if not self._warned_horizon:
-            warnings.warn(HORIZON_MESSAGE, VariableHorizonWarning, stacklevel=3)
-            self._warned_horizon = True
 
     # --- at rollout end --------------------------------------------------------------------
     def _on_rollout_end(self) -> None:
@@ -322,14 +292,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         reward = self.relabel(rows)
         self.n_rounds += 1
         metrics |= self.probe(rows)
-        for key, value in metrics.items():
-            self.logger.record(f"airl/{key}", value)
-        self.logger.record("airl/reward_mean", float(reward.mean()))
-        self.logger.record("airl/replay_size", len(self.replay))
-        if self.uses_absorbing:
-            assert self.reward_net is not None and self.reward_net.absorbing_logit is not None
-            r_abs = float(self.reward_net.absorbing_logit.detach())
-            self.logger.record("airl/absorbing_reward", r_abs)
+        self.log_round(metrics, reward)
         if self.save_reward_every and self.n_rounds % self.save_reward_every == 0:
             assert self.save_reward_path is not None
             self.save_reward(snapshot_path(self.save_reward_path, self.n_rounds))

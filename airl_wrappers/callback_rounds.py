@@ -44,6 +44,7 @@ class DiscriminatorRounds:
     disc_log_pi_floor: float | None
     replay_current_share: float | None
     model: Any
+    logger: Any  # BaseCallback's
 
     @property
     def algo(self) -> OnPolicyAlgorithm:
@@ -114,6 +115,17 @@ class DiscriminatorRounds:
             for key, value in self.trainer.step(expert.rows(rows), policy.rows(rows)).items():
                 totals[key] = totals.get(key, 0.0) + value / n
         return totals
+
+    def log_round(self, metrics: dict[str, float], reward: np.ndarray) -> None:
+        """Record a round's metrics, the relabelled reward's mean, the replay's size and r_abs
+        under ``airl/``."""
+        for key, value in metrics.items():
+            self.logger.record(f"airl/{key}", value)
+        self.logger.record("airl/reward_mean", float(reward.mean()))
+        self.logger.record("airl/replay_size", len(self.replay))
+        if self.reward_net is not None and self.reward_net.absorbing_logit is not None:
+            r_abs = float(self.reward_net.absorbing_logit.detach())
+            self.logger.record("airl/absorbing_reward", r_abs)
 
     def probe(self, rows: Rollout) -> dict[str, float]:
         """What shows a reward overfitting as it happens, over the newest rollout: g's range

@@ -6,21 +6,24 @@ running scale's updates. A mixin of ``AIRLCallback``, which owns the attributes 
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 import torch
 from gymnasium import spaces
-from stable_baselines3.common.vec_env import VecNormalize
+from stable_baselines3.common.vec_env import VecNormalize, unwrap_vec_normalize
 
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import DiscriminatorTrainer
+from airl_wrappers.errors import HORIZON_MESSAGE, VariableHorizonWarning
+from airl_wrappers.formats import resolve_time_limits
 from airl_wrappers.obs_scaling import RunningMoments, initial_scale
 from airl_wrappers.recorder import RolloutRecorder
 from airl_wrappers.replay import Rollout, rollout_rows, with_absorbing_rows
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
-from airl_wrappers.spaces import action_dim, obs_dim
+from airl_wrappers.spaces import action_dim, check_supported, obs_dim
 
 
 class RewardModelSetup:
@@ -54,6 +57,39 @@ class RewardModelSetup:
     _apply_state: Callable[[dict[str, Any]], None]  # CallbackState's
     absorbing_weight: str
     time_limit: int | None
+    expert: Rollout
+    _warned_horizon: bool
+
+    def _set_up_run(self) -> None:
+        """What a run needs from its model and env before the first rollout: the spaces
+        checked against the demonstrations, the time limit, VecNormalize, the reward model
+        (fresh, or a checkpoint's), the expert rows and the recorder."""
+        self.obs_space, self.act_space = self.model.observation_space, self.model.action_space
+        check_supported(self.obs_space, self.act_space)
+        self.demonstrations.validate(self.obs_space, self.act_space)
+        env = self.model.get_env()
+        assert env is not None, "the model has no environment"
+        spec = env.get_attr("spec", [0])[0]
+        self.time_limit = getattr(spec, "max_episode_steps", None)
+        if self.demonstrations.metadata.get("unsure_ends"):  # imitation's terminal=True at a limit
+            self.demonstrations = resolve_time_limits(self.demonstrations, self.time_limit)
+        self.vec_normalize = unwrap_vec_normalize(env)
+        self.device = self.model.device
+        if self.reward_net is None:
+            pending = self._pending_state
+            config = RewardNetConfig.from_dict(pending["config"]) if pending else self._new_config()
+            self._check_fits(config)  # before a loaded state's weights meet the wrong shapes
+            self._build(config)
+        assert self.reward_net is not None
+        self.expert = self._expert_rows()
+        if not self.uses_absorbing and self.expert["terminated"].any():
+            self._warn_horizon()
+        self._allocate()
+
+    def _warn_horizon(self) -> None:
+        if not self._warned_horizon:
+            warnings.warn(HORIZON_MESSAGE, VariableHorizonWarning, stacklevel=3)
+            self._warned_horizon = True
 
     @property
     def uses_absorbing(self) -> bool:
