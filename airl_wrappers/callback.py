@@ -13,6 +13,7 @@ import os
 from collections.abc import Sequence
 from typing import Any, Literal
 
+import numpy as np
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
@@ -90,7 +91,9 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         obs_scaling: how the reward model scales observations (kept inside the saved reward):
             ``"none"`` (raw, as the authors' code), ``"bounds"`` (the observation space's
             finite bounds onto [−1, 1]), ``"running"`` (mean and std of every expert and
-            policy observation so far) or ``"expert"`` (the expert's, which puts unseen states
+            policy observation so far), ``"auto"`` (``"bounds"`` where the space has finite
+            bounds, ``"running"`` on the dimensions it leaves unbounded, as MuJoCo's are) or
+            ``"expert"`` (the expert's, which puts unseen states
             many σ away; see `airl_wrappers.obs_scaling`). Validation mazes: 0.71 with
             ``"none"``, 0.40 with ``"expert"``; ``"bounds"`` kept the mazes and gave Pendulum's
             re-optimised reward 0.95 against 0.91 with ``"none"`` (seed 10).
@@ -240,6 +243,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             )
         self.save_reward_every = save_reward_every
         self.obs_moments: RunningMoments | None = None
+        self.running_dims: np.ndarray | None = None
         self.replay = RolloutReplay(replay_iterations, replay)  # it names a bad ``replay``
         self.reward_net: RewardNet | GAILNet | None = None
         self.trainer: DiscriminatorTrainer | None = None

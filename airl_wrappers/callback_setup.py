@@ -19,7 +19,7 @@ from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import DiscriminatorTrainer
 from airl_wrappers.errors import HORIZON_MESSAGE, VariableHorizonWarning
 from airl_wrappers.formats import resolve_time_limits
-from airl_wrappers.obs_scaling import RunningMoments, initial_scale
+from airl_wrappers.obs_scaling import RunningMoments, initial_scale, running_dims
 from airl_wrappers.recorder import RolloutRecorder
 from airl_wrappers.replay import Rollout, rollout_rows, with_absorbing_rows
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
@@ -34,6 +34,7 @@ class RewardModelSetup:
     trainer: DiscriminatorTrainer | None
     generator: torch.Generator
     obs_moments: RunningMoments | None
+    running_dims: np.ndarray | None  # the dimensions `obs_moments` scales
     demonstrations: Demonstrations
     obs_space: spaces.Space[Any]
     act_space: spaces.Space[Any]
@@ -133,7 +134,8 @@ class RewardModelSetup:
         assert isinstance(self.obs_space, spaces.Box)
         expert_obs = np.concatenate([ep.obs for ep in self.demonstrations.episodes])
         mean, std = initial_scale(self.obs_scaling, self.obs_space, expert_obs)
-        if self.obs_scaling == "running":
+        self.running_dims = running_dims(self.obs_scaling, self.obs_space)
+        if self.running_dims is not None:
             self.obs_moments = RunningMoments(config.obs_dim)
             self.obs_moments.update(expert_obs)
         with torch.random.fork_rng(devices=[]):
@@ -161,9 +163,13 @@ class RewardModelSetup:
     def _update_scale(self, obs: np.ndarray) -> None:
         assert self.obs_moments is not None and self.reward_net is not None
         self.obs_moments.update(obs)
-        net = self.reward_net
-        net.obs_mean.copy_(torch.as_tensor(self.obs_moments.mean, dtype=torch.float32))
-        net.obs_std.copy_(torch.as_tensor(self.obs_moments.std, dtype=torch.float32))
+        net, dims = self.reward_net, torch.as_tensor(self.running_dims, device=self.device)
+        for buffer, moment in (
+            (net.obs_mean, self.obs_moments.mean),
+            (net.obs_std, self.obs_moments.std),
+        ):
+            running = torch.as_tensor(moment, dtype=torch.float32, device=self.device)
+            buffer.copy_(torch.where(dims, running, buffer))
 
     def _allocate(self) -> None:
         act_shape = tuple(self.act_space.shape or ())

@@ -13,8 +13,8 @@ from typing import Any, Literal
 import numpy as np
 from gymnasium import spaces
 
-ObsScaling = Literal["none", "bounds", "running", "expert"]
-OBS_SCALINGS: tuple[str, ...] = ("none", "bounds", "running", "expert")
+ObsScaling = Literal["none", "bounds", "running", "auto", "expert"]
+OBS_SCALINGS: tuple[str, ...] = ("none", "bounds", "running", "auto", "expert")
 # Below this a dimension counts as constant: dividing by its std would only amplify noise.
 MIN_STD = 1e-6
 
@@ -26,14 +26,31 @@ def check_obs_scaling(value: str) -> str:
     return value
 
 
+def bounded_dims(space: spaces.Box) -> np.ndarray:
+    """Which dimensions of ``space`` (flattened) have finite bounds of positive width."""
+    low = np.broadcast_to(space.low, space.shape).reshape(-1).astype(np.float64)
+    high = np.broadcast_to(space.high, space.shape).reshape(-1).astype(np.float64)
+    return np.isfinite(low) & np.isfinite(high) & (high > low)
+
+
 def bounds_scale(space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
     """Centre and half-width of each finite dimension of ``space`` (maps it onto [−1, 1]);
     dimensions with an infinite or zero-width bound are left as they are (0 and 1)."""
     low = np.broadcast_to(space.low, space.shape).reshape(-1).astype(np.float64)
     high = np.broadcast_to(space.high, space.shape).reshape(-1).astype(np.float64)
-    finite = np.isfinite(low) & np.isfinite(high) & (high > low)
+    finite = bounded_dims(space)
     low, high = np.where(finite, low, -1.0), np.where(finite, high, 1.0)  # (0, 1) elsewhere
     return (low + high) / 2, (high - low) / 2
+
+
+def running_dims(scaling: str, space: spaces.Box) -> np.ndarray | None:
+    """The dimensions whose scale follows `RunningMoments` under ``scaling``: all of them for
+    ``"running"``, those `bounds_scale` leaves alone for ``"auto"``; None if there are none."""
+    if scaling == "running":
+        return np.ones(int(np.prod(space.shape)), bool)
+    if scaling == "auto" and not bounded_dims(space).all():
+        return ~bounded_dims(space)
+    return None
 
 
 class RunningMoments:
@@ -72,11 +89,17 @@ def initial_scale(
     scaling: str, space: spaces.Box, expert_obs: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """(mean, std) the reward model starts with; ``"running"`` starts from the expert's and
-    is then updated with every rollout (see `RunningMoments`)."""
+    is then updated with every rollout (see `RunningMoments`), and ``"auto"`` is ``"bounds"``
+    on the bounded dimensions and ``"running"`` on the others."""
     dim = int(np.prod(space.shape))
     if scaling == "none":
         return np.zeros(dim), np.ones(dim)
     if scaling == "bounds":
         return bounds_scale(space)
     obs = np.asarray(expert_obs, np.float64).reshape(len(expert_obs), -1)
-    return obs.mean(0), np.maximum(obs.std(0), MIN_STD)
+    mean, std = obs.mean(0), np.maximum(obs.std(0), MIN_STD)
+    if scaling == "auto":
+        finite = bounded_dims(space)
+        centre, half_width = bounds_scale(space)
+        return np.where(finite, centre, mean), np.where(finite, half_width, std)
+    return mean, std

@@ -168,6 +168,31 @@ def test_running_scaling_tracks_expert_and_policy_and_resumes(
     np.testing.assert_array_equal(resumed.obs_moments.mean, airl.obs_moments.mean)  # type: ignore[union-attr]
 
 
+def test_auto_scaling_keeps_the_bounds_and_tracks_the_unbounded_dims(
+    pendulum_demos: Demonstrations,
+) -> None:
+    # Pendulum with its angular velocity's ±8 bound removed, as a MuJoCo space leaves them.
+    space = gym.spaces.Box(
+        np.array([-1, -1, -np.inf], np.float32), np.array([1, 1, np.inf], np.float32)
+    )
+
+    def make() -> gym.Env[Any, Any]:
+        return gym.wrappers.TransformObservation(gym.make("Pendulum-v1"), lambda o: o, space)
+
+    model = TRPO("MlpPolicy", make_vec_env(make, seed=0), n_steps=64, batch_size=64, seed=0)
+    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, obs_scaling="auto")
+    probe = learn(model, airl, rollouts=2)
+    expert = np.concatenate([ep.obs for ep in pendulum_demos.episodes])
+    seen = np.concatenate([expert, *(s["obs"].reshape(-1, 3) for s in probe.snapshots)])
+    assert isinstance(airl.reward_net, RewardNet)
+    mean, std = airl.reward_net.obs_mean.numpy(), airl.reward_net.obs_std.numpy()
+    np.testing.assert_array_equal(mean[:2], [0.0, 0.0])  # cos θ and sin θ: their ±1 bounds
+    np.testing.assert_array_equal(std[:2], [1.0, 1.0])
+    assert mean[2] == pytest.approx(seen[:, 2].mean(), rel=1e-5, abs=1e-6)
+    assert std[2] == pytest.approx(seen[:, 2].std(), rel=1e-5)
+    assert std[2] != pytest.approx(expert[:, 2].std(), rel=1e-3)  # the rollouts moved it
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [

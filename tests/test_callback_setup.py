@@ -115,7 +115,7 @@ def test_an_undiscounted_run_with_absorbing_states_is_refused_by_name(
     )
 
 
-@pytest.mark.parametrize("scaling", ["expert", "none", "bounds"])
+@pytest.mark.parametrize("scaling", ["expert", "none", "bounds", "auto"])
 def test_the_reward_model_starts_with_the_chosen_scaling(
     pendulum_demos: Demonstrations, scaling: str
 ) -> None:
@@ -126,7 +126,9 @@ def test_the_reward_model_starts_with_the_chosen_scaling(
         "expert": (obs.mean(0), obs.std(0)),
         "none": (np.zeros(3), np.ones(3)),
         "bounds": (np.zeros(3), np.array([1.0, 1.0, 8.0])),  # Pendulum's box: ±1, ±1, ±8
+        "auto": (np.zeros(3), np.array([1.0, 1.0, 8.0])),  # every dimension is bounded
     }[scaling]
+    assert (airl.obs_moments is None) is (scaling != "running")  # "auto" has nothing to run
     np.testing.assert_allclose(airl.reward_net.obs_mean.numpy(), expected[0], rtol=1e-5)
     np.testing.assert_allclose(airl.reward_net.obs_std.numpy(), expected[1], rtol=1e-5)
 

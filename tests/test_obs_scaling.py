@@ -7,7 +7,13 @@ import pytest
 import torch
 from gymnasium import spaces
 
-from airl_wrappers.obs_scaling import RunningMoments, bounds_scale, check_obs_scaling, initial_scale
+from airl_wrappers.obs_scaling import (
+    RunningMoments,
+    bounds_scale,
+    check_obs_scaling,
+    initial_scale,
+    running_dims,
+)
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
 
 ARENA = spaces.Box(np.array([-0.1, -0.1]), np.array([0.6, 0.6]), dtype=np.float64)
@@ -23,6 +29,17 @@ def test_bounds_map_the_box_onto_minus_one_one_and_leave_infinite_dims() -> None
     mean, std = bounds_scale(half_open)
     np.testing.assert_allclose(mean, [2.0, 0.0, 0.0])  # zero width: left alone too
     np.testing.assert_allclose(std, [2.0, 1.0, 1.0])
+
+
+def test_auto_is_bounds_where_finite_and_the_experts_statistics_elsewhere() -> None:
+    half_open = spaces.Box(np.array([0.0, -np.inf, 2.0]), np.array([4.0, np.inf, 2.0]))
+    expert = np.array([[1.0, 10.0, 2.0], [3.0, 14.0, 2.0]])  # dim 1: mean 12, std 2
+    mean, std = initial_scale("auto", half_open, expert)
+    np.testing.assert_allclose(mean, [2.0, 12.0, 2.0])  # dim 2 has zero width: the expert's
+    np.testing.assert_allclose(std, [2.0, 2.0, 1e-6])
+    np.testing.assert_array_equal(running_dims("auto", half_open), [False, True, True])
+    np.testing.assert_array_equal(running_dims("running", ARENA), [True, True])
+    assert running_dims("auto", ARENA) is None and running_dims("bounds", half_open) is None
 
 
 def test_running_moments_equal_the_statistics_of_everything_seen() -> None:
