@@ -154,8 +154,13 @@ def optional_airl_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     of both, so the grids run before it existed keep their settings hash.
     """
     given = {name: getattr(args, name, None) for name in AIRL_FLAGS}
-    # "auto" is None inside the callback: spelled out here, so that "not given" stays None.
-    return {key: (None if v == "auto" else v) for key, v in given.items() if v is not None}
+    # --disc-updates auto is None inside the callback: spelled out here, so that "not given"
+    # stays None. (obs_scaling's "auto" is a value of the callback's own.)
+    return {
+        key: (None if key == "disc_updates" and v == "auto" else v)
+        for key, v in given.items()
+        if v is not None
+    }
 
 
 def override_kwargs(args: argparse.Namespace) -> dict[str, Any]:

@@ -628,6 +628,9 @@ def test_discriminator_flags_reach_the_runs(
         transfer.make_methods(task, tmp_path, args)["airl_state_only"](0)
     assert phases[0].airl is not None
     assert {k: phases[0].airl[k] for k in expected} == expected
+    # --disc-updates auto means None to the callback; obs_scaling="auto" is its own value
+    args = transfer.build_parser().parse_args(["--task", "pointmaze", "--obs-scaling", "auto"])
+    assert transfer.settings_of(args)[1]["obs_scaling"] == "auto"
     # a setting of the maze sweep that re-optimises another's snapshot names that file
     from benchmarks import maze_sweep
 
