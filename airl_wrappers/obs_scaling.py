@@ -26,19 +26,21 @@ def check_obs_scaling(value: str) -> str:
     return value
 
 
+def _flat_bounds(space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
+    low = np.broadcast_to(space.low, space.shape).reshape(-1).astype(np.float64)
+    return low, np.broadcast_to(space.high, space.shape).reshape(-1).astype(np.float64)
+
+
 def bounded_dims(space: spaces.Box) -> np.ndarray:
     """Which dimensions of ``space`` (flattened) have finite bounds of positive width."""
-    low = np.broadcast_to(space.low, space.shape).reshape(-1).astype(np.float64)
-    high = np.broadcast_to(space.high, space.shape).reshape(-1).astype(np.float64)
+    low, high = _flat_bounds(space)
     return np.isfinite(low) & np.isfinite(high) & (high > low)
 
 
 def bounds_scale(space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
     """Centre and half-width of each finite dimension of ``space`` (maps it onto [−1, 1]);
     dimensions with an infinite or zero-width bound are left as they are (0 and 1)."""
-    low = np.broadcast_to(space.low, space.shape).reshape(-1).astype(np.float64)
-    high = np.broadcast_to(space.high, space.shape).reshape(-1).astype(np.float64)
-    finite = bounded_dims(space)
+    (low, high), finite = _flat_bounds(space), bounded_dims(space)
     low, high = np.where(finite, low, -1.0), np.where(finite, high, 1.0)  # (0, 1) elsewhere
     return (low + high) / 2, (high - low) / 2
 
@@ -48,9 +50,8 @@ def running_dims(scaling: str, space: spaces.Box) -> np.ndarray | None:
     ``"running"``, those `bounds_scale` leaves alone for ``"auto"``; None if there are none."""
     if scaling == "running":
         return np.ones(int(np.prod(space.shape)), bool)
-    if scaling == "auto" and not bounded_dims(space).all():
-        return ~bounded_dims(space)
-    return None
+    unbounded = ~bounded_dims(space)
+    return unbounded if scaling == "auto" and unbounded.any() else None
 
 
 class RunningMoments:
