@@ -13,7 +13,6 @@ import os
 from collections.abc import Sequence
 from typing import Any, Literal
 
-import numpy as np
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
@@ -245,7 +244,6 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             )
         self.save_reward_every = save_reward_every
         self.obs_moments: RunningMoments | None = None
-        self.running_dims: np.ndarray | None = None
         self.replay = RolloutReplay(replay_iterations, replay)  # it names a bad ``replay``
         self.reward_net: RewardNet | GAILNet | None = None
         self.trainer: DiscriminatorTrainer | None = None

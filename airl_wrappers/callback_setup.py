@@ -34,7 +34,6 @@ class RewardModelSetup:
     trainer: DiscriminatorTrainer | None
     generator: torch.Generator
     obs_moments: RunningMoments | None
-    running_dims: np.ndarray | None  # the dimensions `obs_moments` scales
     demonstrations: Demonstrations
     obs_space: spaces.Space[Any]
     act_space: spaces.Space[Any]
@@ -134,8 +133,7 @@ class RewardModelSetup:
         assert isinstance(self.obs_space, spaces.Box)
         expert_obs = np.concatenate([ep.obs for ep in self.demonstrations.episodes])
         mean, std = initial_scale(self.obs_scaling, self.obs_space, expert_obs)
-        self.running_dims = running_dims(self.obs_scaling, self.obs_space)
-        if self.running_dims is not None:
+        if running_dims(self.obs_scaling, self.obs_space) is not None:
             self.obs_moments = RunningMoments(config.obs_dim)
             self.obs_moments.update(expert_obs)
         with torch.random.fork_rng(devices=[]):
@@ -163,7 +161,9 @@ class RewardModelSetup:
     def _update_scale(self, obs: np.ndarray) -> None:
         assert self.obs_moments is not None and self.reward_net is not None
         self.obs_moments.update(obs)
-        net, dims = self.reward_net, torch.as_tensor(self.running_dims, device=self.device)
+        assert isinstance(self.obs_space, spaces.Box)
+        dims = torch.as_tensor(running_dims(self.obs_scaling, self.obs_space), device=self.device)
+        net = self.reward_net
         for buffer, moment in (
             (net.obs_mean, self.obs_moments.mean),
             (net.obs_std, self.obs_moments.std),
