@@ -332,13 +332,20 @@ def test_the_absorbing_action_gets_zero_or_the_policys_mean_log_pi(absorbing_log
     assert mean < -0.5 or absorbing_log_pi == "zero"  # two actions: log π near log ½
 
 
+@pytest.mark.parametrize(
+    "options", [{}, {"absorbing_log_pi": "mean", "absorbing_lr_scale": 30.0}], ids=["zero", "mean"]
+)
 def test_absorbing_states_change_nothing_where_no_episode_terminates(
-    pendulum_demos: Demonstrations,
+    pendulum_demos: Demonstrations, options: dict[str, Any]
 ) -> None:
-    # Pendulum only ever truncates: the default (absorbing on) must give the old numbers.
+    # Pendulum only ever truncates: absorbing states, with either absorbing log π and any
+    # rate for r_abs, must give the numbers of a run without them.
     runs = []
     for absorbing in (True, False):
-        airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, absorbing=absorbing)
+        kwargs = options if absorbing else {}
+        airl = AIRLCallback(
+            pendulum_demos, seed=0, disc_batch_size=16, absorbing=absorbing, **kwargs
+        )
         runs.append((airl, learn(pendulum_trpo(), airl, rollouts=2).snapshots))
     (on, on_snaps), (off, off_snaps) = runs
     for a, b in zip(on_snaps, off_snaps, strict=True):
