@@ -145,16 +145,17 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             rarely drawn absorbing row kept r_abs near 0, above many states the policy lived
             in, so a fresh learner found ending early worth it.
         absorbing_log_pi: the log π the discriminator gives the absorbing state's action, its
-            logit being r_abs − log π. ``"zero"``: a single action (log π = 0). ``"mean"``: the
-            policy's mean log π over the live rows it draws that round, for both classes, so
-            that r_abs is on the scale of g, which absorbs log π's scale (several units a step
-            for a wide Gaussian). Alone it did not help (Hopper, seed 10: 0.07 against 0.25
-            with "zero"); with ``absorbing_lr_scale=30`` it is part of Hopper's recipe.
+            logit being r_abs − log π. ``"mean"``: the policy's mean log π over the live rows it
+            draws that round, for both classes, so that r_abs is learned on the scale of g,
+            which absorbs log π's (6–11 nats a step for a Gaussian over Ant-v5's eight
+            actions). ``"zero"``: a single action (log π = 0); with a continuous policy it puts
+            r_abs above g on the states a learner reaches, so ending early pays (Ant-v5's AIRL
+            policies ended every episode within about 100 steps, docs/results.md, session 23).
         absorbing_lr_scale: r_abs's learning rate as a multiple of ``disc_lr``. Adam moves the
-            one scalar by about its rate a step, so at 1 it trails g for tens of rounds. On
-            Hopper with the expert's falls cut, 30 (with ``absorbing_log_pi="mean"``) made the
-            AIRL policy imitate (0.97 against 0.03, seed 10) and its round-36 snapshot
-            re-optimise to 1.50 of the expert on seeds 0–2 (docs/faq.md has the recipe).
+            one scalar by about its rate a step, so at 1 it trails g for tens of rounds. The
+            defaults ("mean" and 30, session 23) scored 0.72 against 0.39 for "zero" and 1 on
+            three terminating validation envs (seed 10: Hopper-v5 re-optimised to 1.30 of the
+            expert against −0.01, CartPole 0.47 against 0.13, Acrobot 1.01 against 1.03).
         seed: seeds the reward model's initialisation and minibatch sampling.
         save_reward_path: where to write the reward file when training ends (handy where no
             code runs after ``learn``, e.g. rl-zoo3's ``callback:`` entries).
@@ -188,8 +189,8 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         replay_current_share: float | None = None,
         absorbing: bool = True,
         absorbing_weight: Literal["episode", "horizon"] = "horizon",
-        absorbing_log_pi: Literal["zero", "mean"] = "zero",
-        absorbing_lr_scale: float = 1.0,
+        absorbing_log_pi: Literal["zero", "mean"] = "mean",
+        absorbing_lr_scale: float = 30.0,
         seed: int | None = None,
         save_reward_path: str | os.PathLike[str] | None = None,
         save_reward_every: int | None = None,

@@ -359,7 +359,8 @@ def test_the_defaults_are_the_measured_ones() -> None:
         "log_pi": "sampled",
         "absorbing": True,
         "absorbing_weight": "horizon",
-        "absorbing_log_pi": "zero",
+        "absorbing_log_pi": "mean",
+        "absorbing_lr_scale": 30.0,
         "verbose": 0,
     }
     assert {name: params[name].default for name in chosen} == chosen
