@@ -145,17 +145,17 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             rarely drawn absorbing row kept r_abs near 0, above many states the policy lived
             in, so a fresh learner found ending early worth it.
         absorbing_log_pi: the log π the discriminator gives the absorbing state's action, its
-            logit being r_abs − log π. ``"mean"``: the policy's mean log π over the live rows it
-            draws that round, for both classes, so that r_abs is learned on the scale of g,
-            which absorbs log π's (6–11 nats a step for a Gaussian over Ant-v5's eight
-            actions). ``"zero"``: a single action (log π = 0); with a continuous policy it puts
-            r_abs above g on the states a learner reaches, so ending early pays (Ant-v5's AIRL
-            policies ended every episode within about 100 steps, docs/results.md, session 23).
+            logit being r_abs − log π. ``"zero"``: a single action (log π = 0). ``"mean"``: the
+            policy's mean log π over the live rows it draws that round, for both classes, so
+            that r_abs is on the scale of g, which absorbs log π's (6–11 nats a step for a
+            Gaussian over Ant-v5's eight actions; with "zero" r_abs sits above g where a
+            learner starts, and Ant-v5's AIRL policies ended their episodes on purpose).
         absorbing_lr_scale: r_abs's learning rate as a multiple of ``disc_lr``. Adam moves the
-            one scalar by about its rate a step, so at 1 it trails g for tens of rounds. The
-            defaults ("mean" and 30, session 23) scored 0.72 against 0.39 for "zero" and 1 on
-            three terminating validation envs (seed 10: Hopper-v5 re-optimised to 1.30 of the
-            expert against −0.01, CartPole 0.47 against 0.13, Acrobot 1.01 against 1.03).
+            one scalar by about its rate a step, so at 1 it trails g for tens of rounds. With
+            "mean" and 30 Ant-v5's state-only AIRL policy reached 0.82 of the expert against
+            0.04 (seed 0, a test env: it chose nothing), but on three terminating validation
+            envs they lost to the defaults (session 23: CartPole re-optimised far worse), and
+            with the expert's falls cut they are part of Hopper's recipe (docs/faq.md).
         seed: seeds the reward model's initialisation and minibatch sampling.
         save_reward_path: where to write the reward file when training ends (handy where no
             code runs after ``learn``, e.g. rl-zoo3's ``callback:`` entries).
@@ -189,8 +189,8 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         replay_current_share: float | None = None,
         absorbing: bool = True,
         absorbing_weight: Literal["episode", "horizon"] = "horizon",
-        absorbing_log_pi: Literal["zero", "mean"] = "mean",
-        absorbing_lr_scale: float = 30.0,
+        absorbing_log_pi: Literal["zero", "mean"] = "zero",
+        absorbing_lr_scale: float = 1.0,
         seed: int | None = None,
         save_reward_path: str | os.PathLike[str] | None = None,
         save_reward_every: int | None = None,

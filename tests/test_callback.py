@@ -359,8 +359,7 @@ def test_the_defaults_are_the_measured_ones() -> None:
         "log_pi": "sampled",
         "absorbing": True,
         "absorbing_weight": "horizon",
-        "absorbing_log_pi": "mean",
-        "absorbing_lr_scale": 30.0,
+        "absorbing_log_pi": "zero",
         "verbose": 0,
     }
     assert {name: params[name].default for name in chosen} == chosen
