@@ -31,16 +31,20 @@ def _flat_bounds(space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
     return low, np.broadcast_to(space.high, space.shape).reshape(-1).astype(np.float64)
 
 
+def _finite(low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    return np.isfinite(low) & np.isfinite(high) & (high > low)
+
+
 def bounded_dims(space: spaces.Box) -> np.ndarray:
     """Which dimensions of ``space`` (flattened) have finite bounds of positive width."""
-    low, high = _flat_bounds(space)
-    return np.isfinite(low) & np.isfinite(high) & (high > low)
+    return _finite(*_flat_bounds(space))
 
 
 def bounds_scale(space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
     """Centre and half-width of each finite dimension of ``space`` (maps it onto [−1, 1]);
     dimensions with an infinite or zero-width bound are left as they are (0 and 1)."""
-    (low, high), finite = _flat_bounds(space), bounded_dims(space)
+    low, high = _flat_bounds(space)
+    finite = _finite(low, high)
     low, high = np.where(finite, low, -1.0), np.where(finite, high, 1.0)  # (0, 1) elsewhere
     return (low + high) / 2, (high - low) / 2
 
