@@ -49,6 +49,7 @@ from typing import Any
 
 import torch
 
+import airl_wrappers.envs  # noqa: F401  (registers our envs)
 from airl_wrappers.data import demos_key, demos_path, env_id_of, manifest
 from airl_wrappers.demonstrations import Demonstrations, DemonstrationsError
 from benchmarks.common import (
@@ -100,7 +101,13 @@ ENVS: dict[str, EnvConfig] = {
     "HalfCheetah-v5": EnvConfig(1_000_000, 1, MUJOCO_TRPO, 0.1, "f", (), True),
     "Swimmer-v5": EnvConfig(1_000_000, 1, MUJOCO_TRPO | {"gamma": 0.9999}, 0.1, "f", (), True),
     "Ant-v5": EnvConfig(1_000_000, 1, MUJOCO_TRPO, 0.1, "f", (), True),
+    # A selection env for absorbing-state settings (no table): its demonstrations come from
+    # ``benchmarks.terminating_ant`` through --demos-file, and its budget is Ant-v5's.
+    "airl_wrappers/TerminatingAnt-v0": EnvConfig(1_000_000, 1, MUJOCO_TRPO, 0.1, "f", (), True),
 }
+# An env with no shipped set of its own takes its random level from this one's. A random
+# policy never jumps out of the terminating ant's range (tests/test_envs.py), so it plays Ant-v0.
+RANDOM_LEVEL_FROM = {"airl_wrappers/TerminatingAnt-v0": "airl_wrappers/Ant-v0"}
 METHODS = ("airl_state_only", "airl_state_action", "gail", "trpo")
 
 
@@ -183,7 +190,7 @@ def file_reference(
         returns = Demonstrations.load(path).returns()
     except (OSError, DemonstrationsError) as err:
         parser.error(f"--demos-file {path}: {err}")
-    default = shipped.get(demos_key(args.env, False))
+    default = shipped.get(demos_key(RANDOM_LEVEL_FROM.get(args.env, args.env), False))
     if default is None:
         parser.error(f"--demos-file: no shipped set for {args.env} gives its random level")
     ref = {k: v for k, v in default.items() if k.startswith("random_return")}

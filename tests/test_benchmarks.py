@@ -42,6 +42,7 @@ from benchmarks import (
     snapshot_probe,
     tables,
     terminating,
+    terminating_ant,
     train_experts,
     transfer,
 )
@@ -591,6 +592,33 @@ def test_imitation_demos_file_trains_on_it_against_its_own_return(
     assert exit_info.value.code == 2
     err = capsys.readouterr().err
     assert "--demos-file" in err and "absent.npz does not exist" in err
+
+
+def test_terminating_ant_demos_end_at_the_first_state_out_of_range(tmp_path: Path) -> None:
+    z = np.full((6, 3), 0.5)
+    z[3, 0] = 1.1  # the third step's state jumps out; it comes back after
+    jumps = Episode(z, np.zeros((5, 1)), np.arange(5.0), False, True)
+    stays = Episode(np.full((4, 3), 0.5), np.zeros((3, 1)), np.ones(3), False, True)
+    falls = Episode(np.full((3, 3), 0.5), np.zeros((2, 1)), np.ones(2), True, False)
+    out = terminating_ant.end_when_unhealthy(Demonstrations([jumps, stays, falls]))
+    cut = out.episodes[0]
+    assert cut.terminated and not cut.truncated and len(cut) == 3
+    np.testing.assert_array_equal(cut.obs, z[:4])
+    np.testing.assert_array_equal(cut.rewards, [0.0, 1.0, 2.0])
+    assert out.episodes[1] is stays and out.episodes[2] is falls
+    z[2, 1] = np.nan  # a state that is not finite ends it too, a step earlier
+    assert terminating_ant.first_unhealthy(z, 0.2, 1.0) == 2
+    # the shipped set: 47 of its 100 sampled episodes jump out (docs/envs.md)
+    path = tmp_path / "tant.npz"
+    assert terminating_ant.main(["--out", str(path)]) == 0
+    shipped = Demonstrations.load(path)
+    assert sum(ep.terminated for ep in shipped.episodes) == 47
+    # benchmarks.imitation normalises it against Ant-v0's random level
+    argv = ["--env", "airl_wrappers/TerminatingAnt-v0", "--demos-file", str(path)]
+    parser = imitation.build_parser()
+    _, ref, which, _ = imitation.file_reference(parser, parser.parse_args(argv), manifest())
+    assert ref["random_return_mean"] == manifest()["airl_wrappers/Ant-v0"]["random_return_mean"]
+    assert which["return"] == pytest.approx(float(shipped.returns().mean()))
 
 
 def test_imitation_demos_set_names_what_is_shipped(capsys: pytest.CaptureFixture[str]) -> None:

@@ -27,8 +27,9 @@ GYM_DISABLED_ANT = "airl_wrappers/DisabledAntGymnasium-v0"
 MAZE_VALIDATION = "airl_wrappers/PointMazeValidation-v0"
 MAZE_MIDDLE = "airl_wrappers/PointMazeValidationMiddle-v0"
 VALIDATION_ANT = "airl_wrappers/ValidationAnt-v0"
+TERMINATING_ANT = "airl_wrappers/TerminatingAnt-v0"
 ANTS = (ANT, DISABLED_ANT, VALIDATION_ANT, GYM_ANT, GYM_DISABLED_ANT)
-ALL_IDS = (MAZE_TRAIN, MAZE_TEST, MAZE_VALIDATION, MAZE_MIDDLE, *ANTS)
+ALL_IDS = (MAZE_TRAIN, MAZE_TEST, MAZE_VALIDATION, MAZE_MIDDLE, *ANTS, TERMINATING_ANT)
 
 # Waypoints through the gap at the left end (x ~ 0.05) or the right end (x ~ 0.5, or 0.56 at
 # the far right) of the barrier at y = 0.3, or right of the goal (x ~ 0.425), then to the
@@ -418,6 +419,37 @@ def test_validation_ant_cripples_one_plus_y_leg_only() -> None:
     env = gym.make(VALIDATION_ANT)
     assert env.spec is not None and env.spec.max_episode_steps == ant.HORIZON
     assert env.observation_space.shape == (111,)
+
+
+def test_terminating_ant_ends_where_the_torso_leaves_0_2_to_1_and_is_ant_v0_before() -> None:
+    env, base_env = gym.make(TERMINATING_ANT), gym.make(ANT)
+    env.action_space.seed(0)
+    actions = [env.action_space.sample() for _ in range(20)]
+    # in range, the two ants are one env: same observations and rewards, no termination
+    for x, y in zip(rollout(env, 3, actions), rollout(base_env, 3, actions), strict=True):
+        np.testing.assert_array_equal(x, y)
+    base: Any = env.unwrapped
+    qpos = base.data.qpos.copy()
+    qpos[2] = 1.2  # a jump; below 0.2 the floor pushes the torso (radius 0.25) back up
+    base.set_state(qpos, np.zeros(base.model.nv))
+    assert base._healthy_z_range == (0.2, 1.0)
+    terminated, truncated = env.step(ZERO_ACTION)[2:4]
+    assert terminated and not truncated
+    base_copy: Any = base_env.unwrapped
+    base_copy.set_state(qpos, np.zeros(base_copy.model.nv))
+    assert not base_env.step(ZERO_ACTION)[2]  # Ant-v0 itself never terminates
+
+
+def test_terminating_ant_random_policy_lives_to_its_time_limit() -> None:
+    # What benchmarks.imitation's RANDOM_LEVEL_FROM relies on: a random policy plays Ant-v0.
+    env = gym.make(TERMINATING_ANT)
+    env.action_space.seed(1)
+    for seed in range(3):
+        env.reset(seed=seed)
+        for _ in range(500):
+            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+            assert not terminated
+        assert truncated
 
 
 # --- the earlier pair (AntGymnasium-v0, DisabledAntGymnasium-v0): Gymnasium's Ant-v5 ----------
