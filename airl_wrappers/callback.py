@@ -118,6 +118,9 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             the expert (mean 0.41), where 0 reached 0.86 (500k steps, docs/faq.md); on three
             validation envs (mazes, Pendulum, the authors' ant) 1e-3 scored 0.72, 1e-4 0.64
             and 0 0.45.
+        disc_grad_penalty_every: take the gradient penalty on every this-many-th
+            discriminator step only, at that many times λ (a lazy penalty, Karras et al.
+            2020): the penalty is about half a step's cost. 1 is every step.
         disc_log_pi_floor: the lowest log π(a|s), in nats per action dimension (a Box's
             width; 1 for Discrete), that the discriminator's logit f − log π uses; ``None``
             uses log π as it is. A policy whose mass has left every expert action (Swimmer's
@@ -185,6 +188,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         disc_lr: float = 1e-3,
         disc_weight_decay: float = 0.0,
         disc_grad_penalty: float = 1e-3,
+        disc_grad_penalty_every: int = 1,
         disc_log_pi_floor: float | None = None,
         replay_current_share: float | None = None,
         absorbing: bool = True,
@@ -220,6 +224,14 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         self.disc_lr = disc_lr
         self.disc_weight_decay = disc_weight_decay
         self.disc_grad_penalty = float(disc_grad_penalty)
+        if isinstance(disc_grad_penalty_every, bool) or not (
+            isinstance(disc_grad_penalty_every, int) and disc_grad_penalty_every >= 1
+        ):
+            raise ValueError(
+                f"disc_grad_penalty_every must be a whole number of steps ≥ 1, got "
+                f"{disc_grad_penalty_every!r}; to turn the penalty off, set disc_grad_penalty=0"
+            )
+        self.disc_grad_penalty_every = disc_grad_penalty_every
         if disc_log_pi_floor is not None and not -math.inf < disc_log_pi_floor < 0:
             raise ValueError(
                 f"disc_log_pi_floor must be a finite number < 0 (nats per action dimension) or "

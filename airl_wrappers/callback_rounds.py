@@ -42,6 +42,7 @@ class DiscriminatorRounds:
     disc_sample_ratio: float
     disc_batch_size: int
     disc_log_pi_floor: float | None
+    disc_grad_penalty_every: int
     replay_current_share: float | None
     model: Any
     logger: Any  # BaseCallback's
@@ -110,10 +111,18 @@ class DiscriminatorRounds:
             mean = _live_mean(policy.log_pi, policy)
             for batch in (expert, policy):
                 batch.log_pi = torch.where(batch.absorbing.bool(), mean, batch.log_pi)
+        every = self.disc_grad_penalty_every
+        penalised = len(range(0, n, every))
         for i in range(n):
             rows = slice(i * size, (i + 1) * size)
-            for key, value in self.trainer.step(expert.rows(rows), policy.rows(rows)).items():
-                totals[key] = totals.get(key, 0.0) + value / n
+            # every=1 calls step as it always did, so such runs stay bit-identical
+            lazy = () if every == 1 else (float(every) if i % every == 0 else 0.0,)
+            for key, value in self.trainer.step(
+                expert.rows(rows), policy.rows(rows), *lazy
+            ).items():
+                # the penalty's mean is over the steps that computed it
+                share = penalised if key == "grad_penalty" else n
+                totals[key] = totals.get(key, 0.0) + value / share
         return totals
 
     def log_round(self, metrics: dict[str, float], reward: np.ndarray) -> None:

@@ -166,8 +166,12 @@ class DiscriminatorTrainer:
         norms = torch.stack([g.pow(2).sum(-1) for g in grads if g is not None]).sum(0)
         return loss + self.grad_penalty * norms.mean()
 
-    def step(self, expert: Batch, policy: Batch) -> dict[str, float]:
-        """One gradient step; returns the loss and each class's accuracy before the step."""
+    def step(self, expert: Batch, policy: Batch, penalty_scale: float = 1.0) -> dict[str, float]:
+        """One gradient step; returns the loss and each class's accuracy before the step.
+
+        ``penalty_scale`` multiplies λ for this step: 0 skips the penalty (and its rows), and
+        k on every k-th step only is the lazy penalty of Karras et al. (2020), about the same
+        regularisation at a fraction of the cost."""
         # One pass over both classes (and the penalty's interpolated rows): the networks are
         # small, so calls cost more than rows.
         n = len(expert.obs)
@@ -176,7 +180,8 @@ class DiscriminatorTrainer:
                 f"a discriminator step takes as many policy rows as expert rows "
                 f"({len(policy.obs)} against {n}): each class's mean is taken over n rows"
             )
-        penalty_rows = n if self.grad_penalty > 0 else 0
+        weight = self.grad_penalty * penalty_scale
+        penalty_rows = n if weight > 0 else 0
         parts = [expert, policy]
         if penalty_rows:
             parts.append(interpolate(expert, policy, self.generator))
@@ -193,7 +198,7 @@ class DiscriminatorTrainer:
             grad_norms = None
             if forward.norms is not None:
                 penalty = forward.norms.mean()
-                grad_norms = torch.full_like(forward.norms, self.grad_penalty / n)
+                grad_norms = torch.full_like(forward.norms, weight / n)
             self.optimizer.zero_grad(set_to_none=True)
             forward.backward(grad_logits, grad_norms)
         self.optimizer.step()

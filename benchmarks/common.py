@@ -105,6 +105,7 @@ def add_common_flags(parser: argparse.ArgumentParser) -> None:
     add("--disc-sample-ratio", type=float, help="with --disc-updates auto: samples per env step")
     add("--disc-batch-size", type=positive_int, help="expert and policy rows per step, each")
     add("--disc-grad-penalty", type=float, help="λ of the gradient penalty on the logit")
+    add("--disc-grad-penalty-every", type=positive_int, help="the penalty on every k-th step")
     add("--disc-log-pi-floor", type=float, help="lowest log π a dimension in the logit")
     add("--replay-current-share", type=float, help="share of each batch from the newest rollout")
     add("--replay", choices=REPLAYS, help="last K rollouts, or a uniform sample")
@@ -136,6 +137,7 @@ AIRL_FLAGS = (
     "disc_sample_ratio",
     "disc_batch_size",
     "disc_grad_penalty",
+    "disc_grad_penalty_every",
     "disc_log_pi_floor",
     "replay_current_share",
     "replay",

@@ -203,6 +203,8 @@ def test_auto_scaling_keeps_the_bounds_and_tracks_the_unbounded_dims(
         ({"absorbing_lr_scale": 0}, "absorbing_lr_scale must be a finite number > 0, got 0"),
         ({"absorbing_lr_scale": float("nan")}, "absorbing_lr_scale must be"),
         ({"disc_log_pi_floor": 0.0}, "disc_log_pi_floor must be a finite number < 0"),
+        ({"disc_grad_penalty_every": 0}, "disc_grad_penalty_every must be a whole number"),
+        ({"disc_grad_penalty_every": 2.5}, "disc_grad_penalty_every must be a whole number"),
         ({"disc_log_pi_floor": float("-inf")}, "disc_log_pi_floor must be a finite number"),
         ({"disc_log_pi_floor": float("nan")}, "disc_log_pi_floor must be a finite number"),
     ],

@@ -98,11 +98,15 @@ class StepSpy:
 
     def __init__(self) -> None:
         self.batches: list[tuple[Any, Any]] = []
+        self.scales: list[float | None] = []  # None: called without one, as before lazy steps
 
-    def __call__(self, expert: Any, policy: Any) -> dict[str, float]:
+    def __call__(self, expert: Any, policy: Any, *scale: float) -> dict[str, float]:
         self.batches.append((expert, policy))
+        self.scales.append(scale[0] if scale else None)
         i = float(len(self.batches))
-        return {"disc_loss": i, "expert_acc": 10.0 * i}
+        # a penalty only where one was asked: 100·i on those steps
+        penalty = 100.0 * i if (scale[0] if scale else 1.0) > 0 else 0.0
+        return {"disc_loss": i, "expert_acc": 10.0 * i, "grad_penalty": penalty}
 
 
 def spied(demos: Demonstrations, **options: Any) -> tuple[AIRLCallback, StepSpy]:
@@ -121,6 +125,23 @@ def test_a_rounds_metrics_are_the_means_over_its_steps(pendulum_demos: Demonstra
     assert logged["airl/disc_loss"] == pytest.approx(2.5)  # (1 + 2 + 3 + 4) / 4
     assert logged["airl/expert_acc"] == pytest.approx(25.0)
     assert logged["airl/replay_size"] == len(airl.replay) == 64  # rows, one rollout of 64
+
+
+@pytest.mark.parametrize("every", [1, 3])
+def test_a_lazy_penalty_falls_on_every_kth_step_at_k_times_lambda(
+    pendulum_demos: Demonstrations, every: int
+) -> None:
+    airl, spy = spied(
+        pendulum_demos, disc_updates=7, disc_batch_size=8, disc_grad_penalty_every=every
+    )
+    logged = learn(airl.model, airl).snapshots[0]["logged"]
+    if every == 1:  # called as before the option existed: the same runs, bit for bit
+        assert spy.scales == [None] * 7
+        assert logged["airl/grad_penalty"] == pytest.approx(400.0)  # 100·(1 + ... + 7) / 7
+    else:  # steps 1, 4 and 7 (i = 0, 3, 6) at 3·λ; the logged penalty is their mean
+        assert spy.scales == [3.0, 0.0, 0.0, 3.0, 0.0, 0.0, 3.0]
+        assert logged["airl/grad_penalty"] == pytest.approx(400.0)  # 100·(1 + 4 + 7) / 3
+    assert logged["airl/disc_loss"] == pytest.approx(4.0)
 
 
 def test_the_newest_rollout_share_reaches_the_policy_batches(

@@ -352,3 +352,35 @@ def test_absorbing_lr_scale_multiplies_r_abs_step_and_no_other() -> None:
     assert r30 == pytest.approx(-0.3, rel=1e-4)
     torch.testing.assert_close(moved30, moved1)
     assert float(moved1.max()) == pytest.approx(1e-2, rel=1e-3)
+
+
+def test_a_lazy_step_is_a_step_at_that_many_times_lambda_and_a_skipped_one_has_none() -> None:
+    # the step at penalty_scale k takes the gradient of loss + k·λ·penalty; at 0, of the loss
+    torch.manual_seed(0)
+    n, zero = 16, torch.zeros(16)
+    expert = Batch(torch.randn(n, 2) + 1, torch.zeros(n, 1), torch.randn(n, 2), zero, zero, zero)
+    policy = Batch(torch.randn(n, 2) - 1, torch.zeros(n, 1), torch.randn(n, 2), zero, zero, zero)
+    start = RewardNet(RewardNetConfig(obs_dim=2, act_dim=1, g_hidden=(8,)))
+
+    def grads(grad_penalty: float, scale: float | None) -> tuple[list[torch.Tensor], float]:
+        net = RewardNet(RewardNetConfig(obs_dim=2, act_dim=1, g_hidden=(8,)))
+        net.load_state_dict(start.state_dict())
+        generator = torch.Generator().manual_seed(3)
+        trainer = DiscriminatorTrainer(net, lr=0.0, grad_penalty=grad_penalty, generator=generator)
+        args = () if scale is None else (scale,)
+        metrics = trainer.step(expert, policy, *args)
+        return [p.grad.clone() for p in net.parameters() if p.grad is not None], metrics[
+            "grad_penalty"
+        ]
+
+    lazy, lazy_penalty = grads(0.5, 4.0)
+    eager, eager_penalty = grads(2.0, None)
+    assert lazy_penalty == pytest.approx(eager_penalty) and lazy_penalty > 0
+    for a, b in zip(lazy, eager, strict=True):
+        torch.testing.assert_close(a, b)
+    skipped, skipped_penalty = grads(0.5, 0.0)
+    plain, _ = grads(0.0, None)
+    assert skipped_penalty == 0.0
+    for a, b in zip(skipped, plain, strict=True):
+        torch.testing.assert_close(a, b)
+    assert any(not torch.allclose(a, b) for a, b in zip(lazy, plain, strict=True))
