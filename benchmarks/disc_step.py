@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Callable
+from typing import Any
 
 import torch
 
@@ -44,7 +46,10 @@ def ms_per_step(obs_dim: int, rows: int, grad_penalty: float, steps: int) -> tup
     net = RewardNet(RewardNetConfig(obs_dim, 1, True, 0.99, (32, 32), (32, 32)))
     trainer = DiscriminatorTrainer(net, grad_penalty=grad_penalty)
     expert, policy = random_batch(rows, obs_dim, 1), random_batch(rows, obs_dim, 2)
-    steppers = (trainer.step, lambda e, p: autograd_step(trainer, e, p))
+    steppers: tuple[Callable[[Any, Any], Any], ...] = (
+        trainer.step,
+        lambda e, p: autograd_step(trainer, e, p),
+    )
     times = [0.0, 0.0]
     for block in range(11):  # block 0 warms up; then the two alternate in blocks of a tenth
         for i, step in enumerate(steppers):
