@@ -153,12 +153,14 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             that r_abs is on the scale of g, which absorbs log π's (6–11 nats a step for a
             Gaussian over Ant-v5's eight actions; with "zero" r_abs sits above g where a
             learner starts, and Ant-v5's AIRL policies ended their episodes on purpose).
+            ``"auto"``: "mean" for AIRL with Box actions, "zero" otherwise (below).
         absorbing_lr_scale: r_abs's learning rate as a multiple of ``disc_lr``. Adam moves the
-            one scalar by about its rate a step, so at 1 it trails g for tens of rounds. With
-            "mean" and 30 Ant-v5's state-only AIRL policy reached 0.82 of the expert against
-            0.04 (seed 0, a test env: it chose nothing), but on three terminating validation
-            envs they lost to the defaults (session 23: CartPole re-optimised far worse), and
-            with the expert's falls cut they are part of Hopper's recipe (docs/faq.md).
+            one scalar by about its rate a step, so at 1 it trails g for tens of rounds.
+            ``"auto"``: 30 for AIRL with Box actions, 1 otherwise. Chosen on four terminating
+            validation envs (session 24): "mean" and 30 where actions are a Box scored 0.593
+            against 0.521 for "zero" and 1 everywhere (the terminating ant 0.25 against 0.05,
+            Hopper 0.11 against 0.02); on Discrete actions they cost CartPole's re-optimised
+            reward (0.33 against 1.00), so there "auto" keeps "zero" and 1.
         seed: seeds the reward model's initialisation and minibatch sampling.
         save_reward_path: where to write the reward file when training ends (handy where no
             code runs after ``learn``, e.g. rl-zoo3's ``callback:`` entries).
@@ -193,8 +195,8 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         replay_current_share: float | None = None,
         absorbing: bool = True,
         absorbing_weight: Literal["episode", "horizon"] = "horizon",
-        absorbing_log_pi: Literal["zero", "mean"] = "zero",
-        absorbing_lr_scale: float = 1.0,
+        absorbing_log_pi: Literal["auto", "zero", "mean"] = "auto",
+        absorbing_lr_scale: float | Literal["auto"] = "auto",
         seed: int | None = None,
         save_reward_path: str | os.PathLike[str] | None = None,
         save_reward_every: int | None = None,
@@ -244,10 +246,13 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         self.replay_current_share = replay_current_share
         self.absorbing = bool(absorbing)
         self.absorbing_weight = one_of("absorbing_weight", absorbing_weight, ("episode", "horizon"))
-        self.absorbing_log_pi = one_of("absorbing_log_pi", absorbing_log_pi, ("zero", "mean"))
-        self.absorbing_lr_scale = require_number(
-            "absorbing_lr_scale", absorbing_lr_scale, 0, above=True
-        )
+        log_pi_choice = one_of("absorbing_log_pi", absorbing_log_pi, ("auto", "zero", "mean"))
+        scale_choice: float | str = "auto"
+        if absorbing_lr_scale != "auto":
+            scale_choice = require_number("absorbing_lr_scale", absorbing_lr_scale, 0, above=True)
+        # what was asked; `_set_up_run` resolves "auto" by the action space
+        self.absorbing_options = (log_pi_choice, scale_choice)
+        self.absorbing_log_pi, self.absorbing_lr_scale = log_pi_choice, scale_choice
         self.seed = seed
         self.save_reward_path = save_reward_path
         if save_reward_every is not None and (save_reward_every < 1 or save_reward_path is None):

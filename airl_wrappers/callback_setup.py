@@ -26,6 +26,20 @@ from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_n
 from airl_wrappers.spaces import action_dim, check_supported, obs_dim
 
 
+def resolve_absorbing(
+    log_pi: str, lr_scale: float | str, act_space: spaces.Space[Any], discriminator: str = "airl"
+) -> tuple[str, float]:
+    """``absorbing_log_pi`` and ``absorbing_lr_scale`` with "auto" resolved: ``"mean"`` and 30
+    for AIRL with a Box action, ``"zero"`` and 1 otherwise (session 24, docs/results.md)."""
+    # A Gaussian's −log π is several nats a step, which "zero" leaves out of the absorbing
+    # row's logit; a Discrete policy's is under one nat, and there "mean" with a fast r_abs
+    # cost CartPole's re-optimised reward (0.33 against 1.00). GAIL's logit has no log π.
+    box_airl = isinstance(act_space, spaces.Box) and discriminator == "airl"
+    auto_log_pi, auto_scale = ("mean", 30.0) if box_airl else ("zero", 1.0)
+    chosen_log_pi = auto_log_pi if log_pi == "auto" else log_pi
+    return chosen_log_pi, auto_scale if lr_scale == "auto" else float(lr_scale)
+
+
 class RewardModelSetup:
     """Builds ``reward_net``, ``trainer``, ``recorder`` and the expert rows (fresh, or for a
     checkpoint's pending state)."""
@@ -48,7 +62,9 @@ class RewardModelSetup:
     disc_lr: float
     disc_weight_decay: float
     disc_grad_penalty: float
-    absorbing_lr_scale: float
+    absorbing_options: tuple[str, float | str]
+    absorbing_log_pi: str
+    absorbing_lr_scale: float | str
     seed: int | None
     _pending_state: dict[str, Any] | None
     model: Any  # the on-policy algorithm (checked at set-up)
@@ -66,6 +82,9 @@ class RewardModelSetup:
         (fresh, or a checkpoint's), the expert rows and the recorder."""
         self.obs_space, self.act_space = self.model.observation_space, self.model.action_space
         check_supported(self.obs_space, self.act_space)
+        self.absorbing_log_pi, self.absorbing_lr_scale = resolve_absorbing(
+            *self.absorbing_options, self.act_space, self.discriminator
+        )
         self.demonstrations.validate(self.obs_space, self.act_space)
         env = self.model.get_env()
         assert env is not None, "the model has no environment"
@@ -147,7 +166,7 @@ class RewardModelSetup:
             weight_decay=self.disc_weight_decay,
             grad_penalty=self.disc_grad_penalty,
             generator=self.generator,
-            absorbing_lr_scale=self.absorbing_lr_scale,
+            absorbing_lr_scale=float(self.absorbing_lr_scale),
         )
         if self._pending_state is None:
             # Only a fresh run draws a seed: a resumed one restores its generator, and drawing

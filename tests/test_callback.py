@@ -359,7 +359,8 @@ def test_the_defaults_are_the_measured_ones() -> None:
         "log_pi": "sampled",
         "absorbing": True,
         "absorbing_weight": "horizon",
-        "absorbing_log_pi": "zero",
+        "absorbing_log_pi": "auto",
+        "absorbing_lr_scale": "auto",
         "verbose": 0,
     }
     assert {name: params[name].default for name in chosen} == chosen
@@ -389,7 +390,7 @@ def test_construction_options_reach_the_callback(
         ("policy_reward", '"f" or "g"'),
         ("discriminator", '"airl" or "gail"'),
         ("absorbing_weight", '"episode" or "horizon"'),
-        ("absorbing_log_pi", '"zero" or "mean"'),
+        ("absorbing_log_pi", '"auto" or "zero" or "mean"'),
         ("log_pi", '"clipped" or "sampled"'),
     ],
 )

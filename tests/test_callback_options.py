@@ -335,7 +335,9 @@ def test_the_absorbing_action_gets_zero_or_the_policys_mean_log_pi(absorbing_log
 
 
 @pytest.mark.parametrize(
-    "options", [{}, {"absorbing_log_pi": "mean", "absorbing_lr_scale": 30.0}], ids=["zero", "mean"]
+    "options",
+    [{}, {"absorbing_log_pi": "zero", "absorbing_lr_scale": 1.0}],
+    ids=["auto (mean, 30)", "zero"],
 )
 def test_absorbing_states_change_nothing_where_no_episode_terminates(
     pendulum_demos: Demonstrations, options: dict[str, Any]
@@ -434,3 +436,29 @@ def test_a_rollout_the_recorder_did_not_see_whole_is_refused_by_name(
     with pytest.raises(RuntimeError) as caught:
         airl._on_rollout_end()
     assert str(caught.value) == "AIRLCallback recorded 3 steps of a 64-step rollout"
+
+
+@pytest.mark.parametrize(
+    ("env_id", "expected"),
+    [("Pendulum-v1", ("mean", 30.0)), ("CartPole-v1", ("zero", 1.0))],
+)
+def test_auto_absorbing_options_resolve_by_the_action_space_and_reach_the_trainer(
+    env_id: str, expected: tuple[str, float]
+) -> None:
+    env = gym.make(env_id)
+    demos = collect_demonstrations(lambda obs: env.action_space.sample(), env, 1, seed=0)
+    algo = PPO("MlpPolicy", make_vec_env(env_id, n_envs=1, seed=0), n_steps=64, seed=0)
+    airl = AIRLCallback(demos, seed=0)
+    assert (airl.absorbing_log_pi, airl.absorbing_lr_scale) == ("auto", "auto")  # until set-up
+    airl.init_callback(algo)
+    assert (airl.absorbing_log_pi, airl.absorbing_lr_scale) == expected
+    assert airl.trainer is not None
+    rates = sorted(group["lr"] for group in airl.trainer.optimizer.param_groups)
+    assert rates == ([airl.disc_lr, 30 * airl.disc_lr] if expected[1] == 30 else [airl.disc_lr])
+    gail = AIRLCallback(demos, seed=0, discriminator="gail")  # its logit has no log π
+    gail.init_callback(PPO("MlpPolicy", make_vec_env(env_id, n_envs=1, seed=0), n_steps=64))
+    assert (gail.absorbing_log_pi, gail.absorbing_lr_scale) == ("zero", 1.0)
+    # an explicit choice is kept on either space
+    fixed = AIRLCallback(demos, seed=0, absorbing_log_pi="zero", absorbing_lr_scale=2.0)
+    fixed.init_callback(PPO("MlpPolicy", make_vec_env(env_id, n_envs=1, seed=0), n_steps=64))
+    assert (fixed.absorbing_log_pi, fixed.absorbing_lr_scale) == ("zero", 2.0)
