@@ -18,13 +18,14 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 
 from airl_wrappers.callback_relabel import DIVERGED, BufferRelabel
-from airl_wrappers.callback_setup import RewardModelSetup
+from airl_wrappers.callback_setup import RewardModelSetup, absorbing_choices
 from airl_wrappers.callback_state import CallbackState, snapshot_path
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import DiscriminatorTrainer
 from airl_wrappers.errors import (
     UnsupportedAlgorithmError,
     one_of,
+    require_count,
     require_finite,
     require_number,
 )
@@ -226,14 +227,9 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         self.disc_lr = disc_lr
         self.disc_weight_decay = disc_weight_decay
         self.disc_grad_penalty = float(disc_grad_penalty)
-        if isinstance(disc_grad_penalty_every, bool) or not (
-            isinstance(disc_grad_penalty_every, int) and disc_grad_penalty_every >= 1
-        ):
-            raise ValueError(
-                f"disc_grad_penalty_every must be a whole number of steps ≥ 1, got "
-                f"{disc_grad_penalty_every!r}; to turn the penalty off, set disc_grad_penalty=0"
-            )
-        self.disc_grad_penalty_every = disc_grad_penalty_every
+        self.disc_grad_penalty_every = require_count(
+            "disc_grad_penalty_every", disc_grad_penalty_every, why="disc_grad_penalty=0 is off"
+        )
         if disc_log_pi_floor is not None and not -math.inf < disc_log_pi_floor < 0:
             raise ValueError(
                 f"disc_log_pi_floor must be a finite number < 0 (nats per action dimension) or "
@@ -246,13 +242,9 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         self.replay_current_share = replay_current_share
         self.absorbing = bool(absorbing)
         self.absorbing_weight = one_of("absorbing_weight", absorbing_weight, ("episode", "horizon"))
-        log_pi_choice = one_of("absorbing_log_pi", absorbing_log_pi, ("auto", "zero", "mean"))
-        scale_choice: float | str = "auto"
-        if absorbing_lr_scale != "auto":
-            scale_choice = require_number("absorbing_lr_scale", absorbing_lr_scale, 0, above=True)
         # what was asked; `_set_up_run` resolves "auto" by the action space
-        self.absorbing_options = (log_pi_choice, scale_choice)
-        self.absorbing_log_pi, self.absorbing_lr_scale = log_pi_choice, scale_choice
+        self.absorbing_options = absorbing_choices(absorbing_log_pi, absorbing_lr_scale)
+        self.absorbing_log_pi, self.absorbing_lr_scale = self.absorbing_options
         self.seed = seed
         self.save_reward_path = save_reward_path
         if save_reward_every is not None and (save_reward_every < 1 or save_reward_path is None):

@@ -17,13 +17,23 @@ from stable_baselines3.common.vec_env import VecNormalize, unwrap_vec_normalize
 
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import DiscriminatorTrainer
-from airl_wrappers.errors import HORIZON_MESSAGE, VariableHorizonWarning
+from airl_wrappers.errors import HORIZON_MESSAGE, VariableHorizonWarning, one_of, require_number
 from airl_wrappers.formats import resolve_time_limits
 from airl_wrappers.obs_scaling import RunningMoments, initial_scale, running_dims
 from airl_wrappers.recorder import RolloutRecorder
 from airl_wrappers.replay import Rollout, rollout_rows, with_absorbing_rows
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
 from airl_wrappers.spaces import action_dim, check_supported, obs_dim
+
+
+def absorbing_choices(log_pi: str, lr_scale: float | str) -> tuple[str, float | str]:
+    """``absorbing_log_pi`` and ``absorbing_lr_scale`` as given, checked ("auto" kept)."""
+    choice = one_of("absorbing_log_pi", log_pi, ("auto", "zero", "mean"))
+    if isinstance(lr_scale, str):
+        if lr_scale == "auto":
+            return choice, "auto"
+        raise ValueError(f'absorbing_lr_scale must be "auto" or a number > 0, got {lr_scale!r}')
+    return choice, require_number("absorbing_lr_scale", lr_scale, 0, above=True)
 
 
 def resolve_absorbing(

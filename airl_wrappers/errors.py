@@ -50,6 +50,15 @@ def require_number(
     return number
 
 
+def require_count(name: str, value: object, low: int = 1, why: str = "") -> int:
+    """``value`` if it is a whole number (an int, not a bool) ≥ ``low``, else a ValueError
+    naming the option, the bound and ``why``."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        reason = f"; {why}" if why else ""
+        raise ValueError(f"{name} must be a whole number ≥ {low}, got {value!r}{reason}")
+    return value
+
+
 def require_finite(values: object, what: str, fix: str) -> None:
     """Raise `NonFiniteError` naming ``what`` if ``values`` hold NaN or infinity."""
     import numpy as np
