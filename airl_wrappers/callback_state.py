@@ -45,6 +45,8 @@ class CallbackState:
     model: Any
     # Set by load_state_dict before the model is known; the callback applies it at set-up.
     _pending_state: dict[str, Any] | None
+    absorbing_log_pi: str
+    absorbing_lr_scale: float | str
 
     def state_dict(self) -> dict[str, Any]:
         """A snapshot of the reward model, optimizer, replay and sampling state.
@@ -60,6 +62,7 @@ class CallbackState:
             "replay": self.replay.state_dict(),
             "generator": self.generator.get_state(),
             "n_rounds": self.n_rounds,
+            "absorbing_options": [self.absorbing_log_pi, float(self.absorbing_lr_scale)],
         }
         if self.obs_moments is not None:  # tensors: checkpoints load with weights_only
             moments = self.obs_moments.state_dict()
@@ -76,6 +79,7 @@ class CallbackState:
 
     def _apply_state(self, state: dict[str, Any]) -> None:
         assert self.reward_net is not None and self.trainer is not None
+        self._check_absorbing_options(state)
         self.reward_net.load_state_dict(state["reward_net"])
         self.trainer.optimizer.load_state_dict(state["optimizer"])
         self.replay.load_state_dict(state["replay"])
@@ -84,6 +88,31 @@ class CallbackState:
         if self.obs_moments is not None and "obs_moments" in state:
             moments = state["obs_moments"]
             self.obs_moments.load_state_dict({k: v.numpy() for k, v in moments.items()})
+
+    def _check_absorbing_options(self, state: dict[str, Any]) -> None:
+        """A clear error where the checkpoint's absorbing options are not this run's (the
+        defaults became "auto" in session 24). Older checkpoints hold no options: then only a
+        mismatch of r_abs's own optimizer group, which a scale other than 1 adds, shows."""
+        here = [self.absorbing_log_pi, float(self.absorbing_lr_scale)]
+        fix = (
+            'pass the checkpoint\'s to resume it (the defaults became "auto" in session 24: '
+            '"mean" and 30 for AIRL with Box actions; before, "zero" and 1)'
+        )
+        saved = state.get("absorbing_options")
+        if saved is not None and list(saved) != here:
+            raise ValueError(
+                f"the checkpoint was trained with absorbing_log_pi={saved[0]!r} and "
+                f"absorbing_lr_scale={saved[1]!r}, and this callback has {here[0]!r} and "
+                f"{here[1]!r}: {fix}"
+            )
+        assert self.trainer is not None
+        groups = len(state["optimizer"]["param_groups"])
+        if saved is None and groups != len(self.trainer.optimizer.param_groups):
+            was = "1" if groups == 1 else "not 1"
+            raise ValueError(
+                f"the checkpoint was trained with absorbing_lr_scale {was}, and this callback "
+                f"has {here[1]!r}: {fix}"
+            )
 
     def save_reward(self, path: str | os.PathLike[str]) -> Path:
         """Write the frozen reward (g, h, normalisation, spaces, γ) to a safe reward file."""

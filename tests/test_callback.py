@@ -420,6 +420,33 @@ def test_a_checkpoint_for_other_spaces_is_refused_by_name(
     # (A callback already built meets another env's spaces in its demonstrations' check first.)
 
 
+def test_a_checkpoint_with_other_absorbing_options_is_refused_by_name(
+    pendulum_demos: Demonstrations,
+) -> None:
+    def trpo() -> TRPO:
+        return TRPO("MlpPolicy", make_vec_env("Pendulum-v1", seed=0), n_steps=64, batch_size=64)
+
+    old = AIRLCallback(pendulum_demos, seed=0, absorbing_log_pi="zero", absorbing_lr_scale=1.0)
+    old.init_callback(trpo())
+    state = old.state_dict()
+    assert state["absorbing_options"] == ["zero", 1.0]
+    legacy = {k: v for k, v in state.items() if k != "absorbing_options"}  # before session 24
+    for saved, expected in (
+        (state, "absorbing_log_pi='zero' and absorbing_lr_scale=1.0, and this callback has "
+         "'mean' and 30.0: pass the checkpoint's to resume it"),
+        (legacy, "absorbing_lr_scale 1, and this callback has 30.0: pass the checkpoint's"),
+    ):  # fmt: skip
+        fresh = AIRLCallback(pendulum_demos, seed=0)  # "auto" on a Box: "mean" and 30
+        fresh.load_state_dict(saved)
+        with pytest.raises(ValueError) as caught:
+            fresh.init_callback(trpo())
+        assert str(caught.value).startswith("the checkpoint was trained with " + expected)
+    same = AIRLCallback(pendulum_demos, absorbing_log_pi="zero", absorbing_lr_scale=1.0)
+    same.load_state_dict(legacy)
+    same.init_callback(trpo())  # the old run's options, passed: it resumes
+    assert same.n_rounds == old.n_rounds
+
+
 @pytest.mark.parametrize("absorbing", [True, False])
 def test_the_horizon_warning_comes_at_set_up_only_without_absorbing_states(
     pendulum_demos: Demonstrations, absorbing: bool
