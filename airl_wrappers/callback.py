@@ -157,11 +157,11 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             ``"auto"``: "mean" for AIRL with Box actions, "zero" otherwise (below).
         absorbing_lr_scale: r_abs's learning rate as a multiple of ``disc_lr``. Adam moves the
             one scalar by about its rate a step, so at 1 it trails g for tens of rounds.
-            ``"auto"``: 30 for AIRL with Box actions, 1 otherwise. Chosen on four terminating
-            validation envs (session 24): "mean" and 30 where actions are a Box scored 0.593
-            against 0.521 for "zero" and 1 everywhere (the terminating ant 0.25 against 0.05,
-            Hopper 0.11 against 0.02); on Discrete actions they cost CartPole's re-optimised
-            reward (0.33 against 1.00), so there "auto" keeps "zero" and 1.
+            ``"auto"``: 30 where log π resolves to "mean" in AIRL, 1 otherwise. Chosen on four
+            terminating validation envs (session 24): "mean" and 30 where actions are a Box
+            scored 0.593 against 0.521 for "zero" and 1 everywhere (the terminating ant 0.25
+            against 0.05, Hopper 0.11 against 0.02); on Discrete actions they cost CartPole's
+            re-optimised reward (0.33 against 1.00), so there "auto" keeps "zero" and 1.
         seed: seeds the reward model's initialisation and minibatch sampling.
         save_reward_path: where to write the reward file when training ends (handy where no
             code runs after ``learn``, e.g. rl-zoo3's ``callback:`` entries).

@@ -116,7 +116,9 @@ class DiscriminatorRounds:
         for i in range(n):
             rows = slice(i * size, (i + 1) * size)
             # every=1 calls step as it always did, so such runs stay bit-identical
-            lazy = () if every == 1 else (float(every) if i % every == 0 else 0.0,)
+            # a penalised step stands for the steps up to the next one, so a round's weight
+            # is n·λ whether or not k divides n
+            lazy = () if every == 1 else (float(min(every, n - i)) if i % every == 0 else 0.0,)
             for key, value in self.trainer.step(
                 expert.rows(rows), policy.rows(rows), *lazy
             ).items():

@@ -37,17 +37,19 @@ def absorbing_choices(log_pi: str, lr_scale: float | str) -> tuple[str, float | 
 
 
 def resolve_absorbing(
-    log_pi: str, lr_scale: float | str, act_space: spaces.Space[Any], discriminator: str = "airl"
+    log_pi: str, lr_scale: float | str, act_space: spaces.Space[Any], kind: str = "airl"
 ) -> tuple[str, float]:
-    """``absorbing_log_pi`` and ``absorbing_lr_scale`` with "auto" resolved: ``"mean"`` and 30
-    for AIRL with a Box action, ``"zero"`` and 1 otherwise (session 24, docs/results.md)."""
+    """``absorbing_log_pi`` and ``absorbing_lr_scale`` with "auto" resolved: ``"mean"`` for
+    AIRL with a Box action, else ``"zero"``; the scale 30 where log π resolves to "mean" in
+    AIRL, else 1 (session 24, docs/results.md: the two were chosen as one setting)."""
     # A Gaussian's −log π is several nats a step, which "zero" leaves out of the absorbing
     # row's logit; a Discrete policy's is under one nat, and there "mean" with a fast r_abs
     # cost CartPole's re-optimised reward (0.33 against 1.00). GAIL's logit has no log π.
-    box_airl = isinstance(act_space, spaces.Box) and discriminator == "airl"
-    auto_log_pi, auto_scale = ("mean", 30.0) if box_airl else ("zero", 1.0)
-    chosen_log_pi = auto_log_pi if log_pi == "auto" else log_pi
-    return chosen_log_pi, auto_scale if lr_scale == "auto" else float(lr_scale)
+    box_airl = isinstance(act_space, spaces.Box) and kind == "airl"
+    chosen = ("mean" if box_airl else "zero") if log_pi == "auto" else log_pi
+    if lr_scale != "auto":
+        return chosen, float(lr_scale)
+    return chosen, 30.0 if chosen == "mean" and kind == "airl" else 1.0
 
 
 class RewardModelSetup:
@@ -81,6 +83,7 @@ class RewardModelSetup:
     vec_normalize: VecNormalize | None
     recorder: RolloutRecorder
     _apply_state: Callable[[dict[str, Any]], None]  # CallbackState's
+    _check_absorbing_options: Callable[[dict[str, Any], RewardNetConfig], None]  # its too
     absorbing_weight: str
     time_limit: int | None
     expert: Rollout
@@ -92,9 +95,6 @@ class RewardModelSetup:
         (fresh, or a checkpoint's), the expert rows and the recorder."""
         self.obs_space, self.act_space = self.model.observation_space, self.model.action_space
         check_supported(self.obs_space, self.act_space)
-        self.absorbing_log_pi, self.absorbing_lr_scale = resolve_absorbing(
-            *self.absorbing_options, self.act_space, self.discriminator
-        )
         self.demonstrations.validate(self.obs_space, self.act_space)
         env = self.model.get_env()
         assert env is not None, "the model has no environment"
@@ -108,6 +108,12 @@ class RewardModelSetup:
             pending = self._pending_state
             config = RewardNetConfig.from_dict(pending["config"]) if pending else self._new_config()
             self._check_fits(config)  # before a loaded state's weights meet the wrong shapes
+            # by the network's kind: a resumed GAIL checkpoint is GAIL whatever was passed
+            self.absorbing_log_pi, self.absorbing_lr_scale = resolve_absorbing(
+                *self.absorbing_options, self.act_space, config.kind
+            )
+            if pending:  # refused before anything is built, so a retry starts clean
+                self._check_absorbing_options(pending, config)
             self._build(config)
         assert self.reward_net is not None
         self.expert = self._expert_rows()

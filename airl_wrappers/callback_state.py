@@ -23,7 +23,7 @@ from airl_wrappers.errors import AIRLError
 from airl_wrappers.obs_scaling import RunningMoments
 from airl_wrappers.replay import RolloutReplay
 from airl_wrappers.reward_file import save_reward_file
-from airl_wrappers.reward_net import GAILNet, RewardNet
+from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig
 
 
 class CallbackState:
@@ -79,7 +79,6 @@ class CallbackState:
 
     def _apply_state(self, state: dict[str, Any]) -> None:
         assert self.reward_net is not None and self.trainer is not None
-        self._check_absorbing_options(state)
         self.reward_net.load_state_dict(state["reward_net"])
         self.trainer.optimizer.load_state_dict(state["optimizer"])
         self.replay.load_state_dict(state["replay"])
@@ -89,7 +88,7 @@ class CallbackState:
             moments = state["obs_moments"]
             self.obs_moments.load_state_dict({k: v.numpy() for k, v in moments.items()})
 
-    def _check_absorbing_options(self, state: dict[str, Any]) -> None:
+    def _check_absorbing_options(self, state: dict[str, Any], config: RewardNetConfig) -> None:
         """A clear error where the checkpoint's absorbing options are not this run's (the
         defaults became "auto" in session 24). Older checkpoints hold no options: then only a
         mismatch of r_abs's own optimizer group, which a scale other than 1 adds, shows."""
@@ -105,9 +104,9 @@ class CallbackState:
                 f"absorbing_lr_scale={saved[1]!r}, and this callback has {here[0]!r} and "
                 f"{here[1]!r}: {fix}"
             )
-        assert self.trainer is not None
         groups = len(state["optimizer"]["param_groups"])
-        if saved is None and groups != len(self.trainer.optimizer.param_groups):
+        expected = 2 if here[1] != 1.0 and config.absorbing else 1  # as DiscriminatorTrainer
+        if saved is None and groups != expected:
             was = "1" if groups == 1 else "not 1"
             raise ValueError(
                 f"the checkpoint was trained with absorbing_lr_scale {was}, and this callback "

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Sequence
 from typing import TypeVar
 
@@ -53,10 +54,10 @@ def require_number(
 def require_count(name: str, value: object, low: int = 1, why: str = "") -> int:
     """``value`` if it is a whole number (an int, not a bool) ≥ ``low``, else a ValueError
     naming the option, the bound and ``why``."""
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
         reason = f"; {why}" if why else ""
         raise ValueError(f"{name} must be a whole number ≥ {low}, got {value!r}{reason}")
-    return value
+    return int(value)
 
 
 def require_finite(values: object, what: str, fix: str) -> None:

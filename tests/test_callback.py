@@ -427,9 +427,9 @@ def test_a_checkpoint_with_other_absorbing_options_is_refused_by_name(
         return TRPO("MlpPolicy", make_vec_env("Pendulum-v1", seed=0), n_steps=64, batch_size=64)
 
     old = AIRLCallback(pendulum_demos, seed=0, absorbing_log_pi="zero", absorbing_lr_scale=1.0)
-    old.init_callback(trpo())
+    learn(trpo(), old)
     state = old.state_dict()
-    assert state["absorbing_options"] == ["zero", 1.0]
+    assert state["absorbing_options"] == ["zero", 1.0] and old.n_rounds == 1
     legacy = {k: v for k, v in state.items() if k != "absorbing_options"}  # before session 24
     for saved, expected in (
         (state, "absorbing_log_pi='zero' and absorbing_lr_scale=1.0, and this callback has "
@@ -438,13 +438,24 @@ def test_a_checkpoint_with_other_absorbing_options_is_refused_by_name(
     ):  # fmt: skip
         fresh = AIRLCallback(pendulum_demos, seed=0)  # "auto" on a Box: "mean" and 30
         fresh.load_state_dict(saved)
-        with pytest.raises(ValueError) as caught:
-            fresh.init_callback(trpo())
-        assert str(caught.value).startswith("the checkpoint was trained with " + expected)
-    same = AIRLCallback(pendulum_demos, absorbing_log_pi="zero", absorbing_lr_scale=1.0)
-    same.load_state_dict(legacy)
-    same.init_callback(trpo())  # the old run's options, passed: it resumes
-    assert same.n_rounds == old.n_rounds
+        for _ in range(2):  # refused before anything is built, so a retry is refused too
+            with pytest.raises(ValueError) as caught:
+                fresh.init_callback(trpo())
+            assert str(caught.value).startswith("the checkpoint was trained with " + expected)
+            assert fresh.reward_net is None
+    for saved in (state, legacy):  # the old run's options, passed: it resumes
+        same = AIRLCallback(pendulum_demos, absorbing_log_pi="zero", absorbing_lr_scale=1.0)
+        same.load_state_dict(saved)
+        same.init_callback(trpo())
+        assert same.n_rounds == 1
+    # "auto" resolves by the checkpoint's network: a GAIL run resumes without options
+    gail = AIRLCallback(pendulum_demos, seed=0, discriminator="gail")
+    learn(trpo(), gail)
+    again = AIRLCallback(pendulum_demos)  # discriminator left at "airl"
+    again.load_state_dict(gail.state_dict())
+    again.init_callback(trpo())
+    assert isinstance(again.reward_net, GAILNet) and again.n_rounds == 1
+    assert (again.absorbing_log_pi, again.absorbing_lr_scale) == ("zero", 1.0)
 
 
 @pytest.mark.parametrize("absorbing", [True, False])

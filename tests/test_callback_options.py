@@ -460,6 +460,11 @@ def test_auto_absorbing_options_resolve_by_the_action_space_and_reach_the_traine
     gail = AIRLCallback(demos, seed=0, discriminator="gail")  # its logit has no log π
     gail.init_callback(PPO("MlpPolicy", make_vec_env(env_id, n_envs=1, seed=0), n_steps=64))
     assert (gail.absorbing_log_pi, gail.absorbing_lr_scale) == ("zero", 1.0)
+    # a log π given alone keeps its own pairing: "zero" with 1, "mean" with 30
+    for log_pi, scale in (("zero", 1.0), ("mean", 30.0)):
+        alone = AIRLCallback(demos, seed=0, absorbing_log_pi=log_pi)  # type: ignore[arg-type]
+        alone.init_callback(PPO("MlpPolicy", make_vec_env(env_id, n_envs=1, seed=0), n_steps=64))
+        assert (alone.absorbing_log_pi, alone.absorbing_lr_scale) == (log_pi, scale)
     # an explicit choice is kept on either space
     fixed = AIRLCallback(demos, seed=0, absorbing_log_pi="zero", absorbing_lr_scale=2.0)
     fixed.init_callback(PPO("MlpPolicy", make_vec_env(env_id, n_envs=1, seed=0), n_steps=64))

@@ -138,8 +138,8 @@ def test_a_lazy_penalty_falls_on_every_kth_step_at_k_times_lambda(
     if every == 1:  # called as before the option existed: the same runs, bit for bit
         assert spy.scales == [None] * 7
         assert logged["airl/grad_penalty"] == pytest.approx(400.0)  # 100·(1 + ... + 7) / 7
-    else:  # steps 1, 4 and 7 (i = 0, 3, 6) at 3·λ; the logged penalty is their mean
-        assert spy.scales == [3.0, 0.0, 0.0, 3.0, 0.0, 0.0, 3.0]
+    else:  # steps 1, 4 and 7 (i = 0, 3, 6); the last stands for itself alone, so Σ = 7·λ
+        assert spy.scales == [3.0, 0.0, 0.0, 3.0, 0.0, 0.0, 1.0]
         assert logged["airl/grad_penalty"] == pytest.approx(400.0)  # 100·(1 + 4 + 7) / 3
     assert logged["airl/disc_loss"] == pytest.approx(4.0)
 
