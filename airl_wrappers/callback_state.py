@@ -16,7 +16,7 @@ from typing import Any
 import torch
 from gymnasium import spaces
 
-from airl_wrappers._io import atomic_write
+from airl_wrappers.atomic import atomic_write
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import DiscriminatorTrainer
 from airl_wrappers.errors import AIRLError

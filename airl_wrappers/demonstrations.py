@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from airl_wrappers._io import atomic_write_bytes
+from airl_wrappers.atomic import atomic_write_bytes
 from airl_wrappers.errors import DemonstrationsError
 
 FILE_FORMAT = "airl-wrappers-demos"

@@ -20,7 +20,7 @@ from gymnasium import spaces
 from safetensors.numpy import load as st_load
 from safetensors.numpy import save as st_save
 
-from airl_wrappers._io import atomic_write_bytes
+from airl_wrappers.atomic import atomic_write_bytes
 from airl_wrappers.errors import RewardFileError, require_finite
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
 from airl_wrappers.spaces import (

@@ -36,7 +36,7 @@ from torch import nn
 from tqdm.auto import tqdm
 
 from airl_wrappers import AIRLCallback, LearnedRewardWrapper, snapshot_path
-from airl_wrappers._io import atomic_write_bytes
+from airl_wrappers.atomic import atomic_write_bytes
 from airl_wrappers.cli_parser import positive_int
 from airl_wrappers.obs_scaling import OBS_SCALINGS
 from airl_wrappers.replay import REPLAYS

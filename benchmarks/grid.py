@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import fcntl
 import hashlib
+import inspect
 import io
 import json
 import os
@@ -22,7 +23,8 @@ import numpy as np
 from stable_baselines3.common.utils import set_random_seed
 from tqdm.auto import tqdm
 
-from airl_wrappers._io import atomic_write_bytes
+from airl_wrappers import AIRLCallback
+from airl_wrappers.atomic import atomic_write_bytes
 from benchmarks.common import Record, read_curve, write_json
 
 
@@ -51,6 +53,7 @@ class Grid:
             )
         write_json(stored, self.settings)
         self.code = code_version()
+        self.defaults = package_defaults()
         self.results: dict[str, Record] = (
             json.loads(self.path.read_text()) if self.path.is_file() else {}
         )
@@ -107,6 +110,12 @@ class Grid:
                         f"is {self.code}; if a change since then alters results, delete "
                         f"{self.workdir / key} and its entry in {self.path} to rerun it"
                     )
+                changed = changed_defaults(done.get("defaults"), self.defaults)
+                if changed:  # a flag left unset ran at another value then
+                    tqdm.write(
+                        f"  STALE: {key} ran at other package defaults ({changed}); pass "
+                        "those values as flags to match it, or delete it as above to rerun it"
+                    )
                 return False
             if claim.is_file() and _alive(int(claim.read_text() or 0)):
                 tqdm.write(f"skipping {key}: process {claim.read_text()} is running it")
@@ -118,7 +127,7 @@ class Grid:
     def record(self, key: str, record: Record) -> None:
         """Add one finished run to ``results.json``, merged with what others finished."""
         with self.locked():
-            self.results[key] = record | {"code": self.code}
+            self.results[key] = record | {"code": self.code, "defaults": self.defaults}
             write_json(self.path, self.results)
             (self.workdir / key / "claim.pid").unlink(missing_ok=True)
 
@@ -139,6 +148,27 @@ def code_version() -> str:
     except (OSError, subprocess.SubprocessError):
         return f"airl-wrappers {version('airl-wrappers')}"
     return commit + ("-dirty" if dirty else "")
+
+
+def package_defaults() -> dict[str, Any]:
+    """AIRLCallback's keyword defaults, JSON-safe: what a run's unset flags ran at. The work
+    directory's name hashes only the flags, so these are kept per run instead."""
+    parameters = inspect.signature(AIRLCallback.__init__).parameters.values()
+    defaults = {p.name: p.default for p in parameters if p.default is not inspect.Parameter.empty}
+    return json.loads(json.dumps(defaults, default=str))
+
+
+def changed_defaults(recorded: Mapping[str, Any] | None, current: Mapping[str, Any]) -> str:
+    """``name: old -> new`` for each default that differs; "" where none does, or where the
+    run predates this record (its code note above is all that can be said)."""
+    if recorded is None:
+        return ""
+    names = sorted(set(recorded) | set(current))
+    return ", ".join(
+        f"{n}: {recorded.get(n, 'absent')!r} -> {current.get(n, 'absent')!r}"
+        for n in names
+        if recorded.get(n, "absent") != current.get(n, "absent")
+    )
 
 
 def _alive(pid: int) -> bool:

@@ -37,7 +37,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.env_util import make_vec_env
 
 from airl_wrappers import AIRLCallback, collect_demonstrations
-from airl_wrappers._io import atomic_write_bytes
+from airl_wrappers.atomic import atomic_write_bytes
 
 
 class TimedCallback(CallbackList):

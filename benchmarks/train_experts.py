@@ -32,7 +32,7 @@ from tqdm.auto import tqdm
 
 import airl_wrappers.envs  # noqa: F401  (registers our envs)
 from airl_wrappers import collect_demonstrations
-from airl_wrappers._io import atomic_write_bytes
+from airl_wrappers.atomic import atomic_write_bytes
 from airl_wrappers.data import DEMOS_DIR, MANIFEST, demo_file_name, env_id_of
 from airl_wrappers.data.cache import EXPERTS_DIR, roll_out_expert, with_float32_obs
 from airl_wrappers.expert_policy import GaussianExpert

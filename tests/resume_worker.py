@@ -38,7 +38,7 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from airl_wrappers import AIRLCallback
-from airl_wrappers._io import atomic_write
+from airl_wrappers.atomic import atomic_write
 from airl_wrappers.data import demos_path
 
 N_ENVS = 2

@@ -47,7 +47,7 @@ from benchmarks import (
     transfer,
 )
 from benchmarks.common import Phase, read_curve, train_phase
-from benchmarks.grid import Grid
+from benchmarks.grid import Grid, changed_defaults
 from benchmarks.maze_metrics import arena, reward_metrics
 from tests.conftest import linear_pendulum_reward
 
@@ -369,6 +369,29 @@ def test_grid_shares_pairs_between_processes_and_merges_their_results(
     (tmp_path / "a" / "seed2").mkdir(parents=True)
     (tmp_path / "a" / "seed2" / "claim.pid").write_text("999999999")
     assert ours.run({"a": methods["a"]}, 3) is not None and ran[-1] == "a/seed2"
+
+
+def test_grid_names_the_package_defaults_a_skipped_run_was_made_at(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    grid = Grid(tmp_path, "g", {"x": 1})
+    assert grid.defaults["entropy_weight"] == 0.1 and grid.defaults["absorbing_log_pi"] == "auto"
+    assert grid.run({"a": lambda seed: {"return": 1.0, "steps": 1}}, 1) is not None
+    assert json.loads((tmp_path / "results.json").read_text())["a/seed0"]["defaults"] == (
+        grid.defaults
+    )
+    capsys.readouterr()
+    # The same defaults: skipped quietly. A default changed since: skipped, named as stale.
+    grid.run({"a": lambda seed: {"return": 2.0, "steps": 1}}, 1)
+    assert "STALE" not in capsys.readouterr().out
+    later = Grid(tmp_path, "g", {"x": 1})
+    later.defaults = later.defaults | {"absorbing_log_pi": "zero"}
+    assert later.run({"a": lambda seed: {"return": 2.0, "steps": 1}}, 1) is not None
+    out = capsys.readouterr().out
+    assert "STALE: a/seed0" in out and "absorbing_log_pi: 'auto' -> 'zero'" in out
+    # A run recorded before defaults were kept (or restored by regrid) has nothing to compare.
+    assert changed_defaults(None, grid.defaults) == ""
+    assert changed_defaults({"a": 1}, {"b": 2}) == "a: 1 -> 'absent', b: 'absent' -> 2"
 
 
 def test_maze_figure_draws_a_state_only_reward_and_refuses_others(

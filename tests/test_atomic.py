@@ -9,7 +9,7 @@ from typing import BinaryIO
 
 import pytest
 
-from airl_wrappers import _io
+from airl_wrappers import atomic
 
 
 def test_atomic_write_replaces_the_file_and_syncs_it_and_its_directory(
@@ -24,8 +24,8 @@ def test_atomic_write_replaces_the_file_and_syncs_it_and_its_directory(
 
     monkeypatch.setattr(os, "fsync", fsync)
     target = tmp_path / "sub" / "reward.airl"
-    _io.atomic_write_bytes(target, b"old")
-    _io.atomic_write_bytes(target, b"new")
+    atomic.atomic_write_bytes(target, b"old")
+    atomic.atomic_write_bytes(target, b"new")
     assert target.read_bytes() == b"new"
     assert synced == [False, True, False, True]  # the data, then the rename, each time
     assert [p.name for p in target.parent.iterdir()] == ["reward.airl"]  # no temp file left
@@ -40,6 +40,6 @@ def test_a_failed_write_keeps_the_old_file_and_leaves_no_temp_file(tmp_path: Pat
         raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        _io.atomic_write(target, crash)
+        atomic.atomic_write(target, crash)
     assert target.read_bytes() == b"old"
     assert [p.name for p in tmp_path.iterdir()] == ["reward.airl"]
