@@ -19,7 +19,7 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 
 from airl_wrappers.callback_relabel import DIVERGED, BufferRelabel
 from airl_wrappers.callback_setup import RewardModelSetup, absorbing_choices
-from airl_wrappers.callback_state import CallbackState, snapshot_path
+from airl_wrappers.callback_state import CallbackState, snapshot_every, snapshot_path
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import DiscriminatorTrainer
 from airl_wrappers.errors import (
@@ -247,12 +247,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         self.absorbing_log_pi, self.absorbing_lr_scale = self.absorbing_options
         self.seed = seed
         self.save_reward_path = save_reward_path
-        if save_reward_every is not None and (save_reward_every < 1 or save_reward_path is None):
-            raise ValueError(
-                "save_reward_every needs a positive number of rounds and a save_reward_path "
-                f"to number the snapshots after (got {save_reward_every}, {save_reward_path})"
-            )
-        self.save_reward_every = save_reward_every
+        self.save_reward_every = snapshot_every(save_reward_every, save_reward_path)
         self.obs_moments: RunningMoments | None = None
         self.replay = RolloutReplay(replay_iterations, replay)  # it names a bad ``replay``
         self.reward_net: RewardNet | GAILNet | None = None

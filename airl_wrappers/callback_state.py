@@ -19,7 +19,7 @@ from gymnasium import spaces
 from airl_wrappers.atomic import atomic_write
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import DiscriminatorTrainer
-from airl_wrappers.errors import AIRLError
+from airl_wrappers.errors import AIRLError, require_count
 from airl_wrappers.obs_scaling import RunningMoments
 from airl_wrappers.replay import RolloutReplay
 from airl_wrappers.reward_file import save_reward_file
@@ -146,3 +146,16 @@ def snapshot_path(path: str | os.PathLike[str], rounds: int) -> Path:
     ``reward.airl`` -> ``reward-round00010.airl`` beside it."""
     path = Path(path)
     return path.with_name(f"{path.stem}-round{rounds:05d}{path.suffix}")
+
+
+def snapshot_every(every: object, path: str | os.PathLike[str] | None) -> int | None:
+    """``save_reward_every`` checked: None, or a whole number of rounds with a
+    ``save_reward_path`` to number the snapshots after."""
+    if every is None:
+        return None
+    if path is None:
+        raise ValueError(
+            f"save_reward_every={every!r} needs a save_reward_path to number the snapshots "
+            "after (reward.airl gives reward-round00010.airl beside it)"
+        )
+    return require_count("save_reward_every", every, why="it counts rounds (rollouts)")

@@ -376,12 +376,15 @@ def test_construction_options_reach_the_callback(
     assert AIRLCallback(pendulum_demos, replay_current_share=0.5).replay_current_share == 0.5
     every = AIRLCallback(pendulum_demos, save_reward_every=1, save_reward_path=tmp_path / "r")
     assert every.save_reward_every == 1
-    with pytest.raises(ValueError) as caught:
-        AIRLCallback(pendulum_demos, save_reward_every=0, save_reward_path=tmp_path / "r")
-    assert str(caught.value) == (
-        "save_reward_every needs a positive number of rounds and a save_reward_path to number "
-        f"the snapshots after (got 0, {tmp_path / 'r'})"
-    )
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError) as caught:
+            AIRLCallback(pendulum_demos, save_reward_every=bad, save_reward_path=tmp_path / "r")
+        assert str(caught.value) == (
+            f"save_reward_every must be a whole number ≥ 1, got {bad!r}; it counts rounds "
+            "(rollouts)"
+        )
+    with pytest.raises(ValueError, match=r"save_reward_every=2 needs a save_reward_path"):
+        AIRLCallback(pendulum_demos, save_reward_every=2)
 
 
 @pytest.mark.parametrize(
