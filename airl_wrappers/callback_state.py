@@ -18,7 +18,7 @@ from gymnasium import spaces
 
 from airl_wrappers.atomic import atomic_write
 from airl_wrappers.demonstrations import Demonstrations
-from airl_wrappers.discriminator import DiscriminatorTrainer
+from airl_wrappers.discriminator import DiscriminatorTrainer, own_absorbing_group
 from airl_wrappers.errors import AIRLError, require_count
 from airl_wrappers.obs_scaling import RunningMoments
 from airl_wrappers.replay import RolloutReplay
@@ -105,7 +105,7 @@ class CallbackState:
                 f"{here[1]!r}: {fix}"
             )
         groups = len(state["optimizer"]["param_groups"])
-        expected = 2 if here[1] != 1.0 and config.absorbing else 1  # as DiscriminatorTrainer
+        expected = 2 if own_absorbing_group(float(self.absorbing_lr_scale), config.absorbing) else 1
         if saved is None and groups != expected:
             was = "1" if groups == 1 else "not 1"
             raise ValueError(

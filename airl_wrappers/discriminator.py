@@ -94,6 +94,12 @@ def adam(params: Iterable[Any], lr: float, weight_decay: float) -> torch.optim.A
         return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay)
 
 
+def own_absorbing_group(absorbing_lr_scale: float, has_absorbing: bool) -> bool:
+    """Whether r_abs gets an optimizer group of its own: with a learning-rate scale other
+    than 1, which is also how a checkpoint's optimizer tells the scale it ran with."""
+    return has_absorbing and absorbing_lr_scale != 1.0
+
+
 class DiscriminatorTrainer:
     """Adam on the logistic loss of the AIRL discriminator (or of GAIL's D(s, a)).
 
@@ -119,7 +125,7 @@ class DiscriminatorTrainer:
         self.reward_net = reward_net
         r_abs = reward_net.absorbing_logit
         params: Any = reward_net.parameters()
-        if absorbing_lr_scale != 1.0 and r_abs is not None:
+        if own_absorbing_group(absorbing_lr_scale, r_abs is not None):
             # Adam moves a parameter by about lr a step whatever its gradient, so one scalar
             # r_abs trails g, whose output moves through many parameters at once.
             rest = [p for p in reward_net.parameters() if p is not r_abs]
