@@ -80,7 +80,9 @@ run benchmarks.defaults --env Pendulum-v1 --seeds 2 --steps 500000
 # Issue 14: Table 2 at the issue's budget (2M steps a run, 3 seeds), on the entropy-regularised
 # experts' sampled sets (session 17), with the package's reward settings (g 2x32, policy reward
 # g) and App. D's TRPO; seeds outermost, so a partial grid has every method of its first seeds.
-for env in HalfCheetah-v5 Swimmer-v5 Ant-v5; do
-  RUN_OUT="$OUT/session17" run benchmarks.imitation --env "$env" --seeds 3 --steps 2000000 \
-    --policy-reward g --g-hidden 32,32
+# Each summary goes where docs/results.md links it: the session that finished its grid
+# (Ant-v5's AIRL cells ran at session 24's absorbing defaults).
+for env_out in HalfCheetah-v5:session17 Swimmer-v5:session22 Ant-v5:session25; do
+  RUN_OUT="$OUT/${env_out#*:}" run benchmarks.imitation --env "${env_out%%:*}" --seeds 3 \
+    --steps 2000000 --policy-reward g --g-hidden 32,32
 done
