@@ -18,7 +18,7 @@ import numpy as np
 from gymnasium import spaces
 
 from airl_wrappers.atomic import atomic_write_bytes
-from airl_wrappers.errors import DemonstrationsError
+from airl_wrappers.errors import DemonstrationsError, require_count
 
 FILE_FORMAT = "airl-wrappers-demos"
 FILE_VERSION = 1
@@ -72,6 +72,36 @@ class Demonstrations:
         if any(ep.rewards is None for ep in self.episodes):
             raise DemonstrationsError("these demonstrations hold no rewards, so no returns")
         return np.array([float(np.sum(ep.rewards)) for ep in self.episodes])  # type: ignore[arg-type]
+
+    def cut_falls(self, steps: int) -> Demonstrations:
+        """These demonstrations with each truly terminated episode cut ``steps`` steps before
+        its end and marked truncated (one no longer than that is dropped), for an expert whose
+        terminations are failures, such as a fall: then no expert row reaches the absorbing
+        state, whose learned reward can otherwise sit above a poor imitator's live reward
+        (docs/faq.md). An end whose kind the source could not tell (``unsure_ends``,
+        imitation's files) is left alone: it may have been a time limit."""
+        steps = require_count("steps", steps)
+        unsure = set(self.metadata.get("unsure_ends", []))
+        kept: list[Episode] = []
+        still_unsure: list[int] = []
+        for i, ep in enumerate(self.episodes):
+            if not ep.terminated or i in unsure:
+                if i in unsure:
+                    still_unsure.append(len(kept))
+                kept.append(ep)
+            elif len(ep) > steps:
+                t = len(ep) - steps
+                rewards = None if ep.rewards is None else ep.rewards[:t]
+                kept.append(Episode(ep.obs[: t + 1], ep.acts[:t], rewards, False, True))
+        if not kept:
+            raise DemonstrationsError(
+                f"every demonstration terminates within {steps} steps: nothing is left; "
+                "cut fewer steps"
+            )
+        meta = self.metadata | {"cut_expert_falls": steps}
+        if unsure:
+            meta["unsure_ends"] = still_unsure  # indices into the episodes that are left
+        return Demonstrations(kept, meta)
 
     def check(self) -> None:
         """Reject empty, ragged, wrong-length or non-finite data with a clear error."""

@@ -12,8 +12,9 @@ known to solve the task on its true reward. Per seed and method:
 
 ``--cut-expert-falls K`` (an experiment for experts that fail at the end, like Hopper's,
 which falls in every demonstration) drops the last K steps of each demonstration that truly
-terminates and marks it truncated, so no expert data reaches the absorbing state or the fall
-before it; the cut demonstrations are written into the work directory.
+terminates and marks it truncated (`Demonstrations.cut_falls`), so no expert data reaches
+the absorbing state or the fall before it; the cut demonstrations are written into the work
+directory.
 
 Each trains that learner for ``--steps``, and a fresh one (another seed) is then trained for
 ``--steps`` on ``LearnedRewardWrapper(env, reward)``: the final reward, or with
@@ -31,7 +32,7 @@ from typing import Any
 
 import torch
 
-from airl_wrappers import Demonstrations, Episode, load_demonstrations
+from airl_wrappers import load_demonstrations
 from airl_wrappers.data import demos_path, manifest
 from benchmarks.common import (
     Phase,
@@ -52,31 +53,6 @@ from benchmarks.expert_configs import EXPERTS
 from benchmarks.grid import Grid, report, summarize
 
 METHODS: dict[str, dict[str, Any]] = {"absorbing": {}, "no_absorbing": {"absorbing": False}}
-
-
-def cut_falls(demos: Demonstrations, steps: int) -> Demonstrations:
-    """Each truly terminated episode without its last ``steps`` steps, marked truncated (an
-    episode no longer than that is dropped); the others as they are. An end whose kind the
-    source could not tell (``unsure_ends``, imitation's files) is left alone: it may have been
-    a time limit, not a fall."""
-    unsure = set(demos.metadata.get("unsure_ends", []))
-    kept: list[Episode] = []
-    still_unsure: list[int] = []
-    for i, ep in enumerate(demos.episodes):
-        if not ep.terminated or i in unsure:
-            if i in unsure:
-                still_unsure.append(len(kept))
-            kept.append(ep)
-        elif len(ep) > steps:
-            t = len(ep) - steps
-            rewards = None if ep.rewards is None else ep.rewards[:t]
-            kept.append(Episode(ep.obs[: t + 1], ep.acts[:t], rewards, False, True))
-    if not kept:
-        raise ValueError(f"every demonstration is {steps} steps or shorter: nothing is left")
-    meta = demos.metadata | {"cut_expert_falls": steps}
-    if unsure:
-        meta["unsure_ends"] = still_unsure  # indices into the episodes that are left
-    return Demonstrations(kept, meta)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -115,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     name = f"terminating_{args.env.replace('/', '__')}"
     grid = Grid(args.workdir, name, settings)
     if args.cut_expert_falls:
-        cut = cut_falls(load_demonstrations(demos), args.cut_expert_falls)
+        cut = load_demonstrations(demos).cut_falls(args.cut_expert_falls)
         demos = cut.save(grid.workdir / f"demos_cut{args.cut_expert_falls}.npz")
     common: dict[str, Any] = {"n_envs": expert.n_envs, "trpo": expert.hyperparams}
     common |= {"algo": expert.algo, "normalize": expert.normalize}

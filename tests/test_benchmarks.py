@@ -963,31 +963,6 @@ def test_defaults_refuse_ppo_where_no_tuned_settings_exist(capsys: Any) -> None:
     assert "--algo ppo has tuned settings for Pendulum-v1 only" in capsys.readouterr().err
 
 
-def test_cut_falls_drops_the_last_steps_of_terminated_episodes_only() -> None:
-    from airl_wrappers import Demonstrations, Episode
-    from benchmarks.terminating import cut_falls
-
-    def episode(length: int, terminated: bool) -> Episode:
-        obs = np.arange(length + 1, dtype=np.float32)[:, None]
-        acts = np.zeros((length, 1), np.float32)
-        return Episode(obs, acts, np.ones(length), terminated, not terminated)
-
-    demos = Demonstrations([episode(10, True), episode(6, False), episode(3, True)])
-    cut = cut_falls(demos, 4)
-    assert [len(ep) for ep in cut.episodes] == [6, 6]  # the 3-step fall is dropped
-    first = cut.episodes[0]
-    assert not first.terminated and first.truncated
-    np.testing.assert_array_equal(first.obs[:, 0], np.arange(7))  # s_0 .. s_6
-    assert first.rewards is not None and len(first.rewards) == 6
-    assert cut.episodes[1] is demos.episodes[1] and cut.metadata["cut_expert_falls"] == 4
-    with pytest.raises(ValueError, match="nothing is left"):
-        cut_falls(Demonstrations([episode(3, True)]), 4)
-    # An end the source could not tell apart stays whole, and its index follows it.
-    unsure = Demonstrations([episode(3, True), episode(10, True)], {"unsure_ends": [1]})
-    cut = cut_falls(unsure, 4)
-    assert [len(ep) for ep in cut.episodes] == [10] and cut.metadata["unsure_ends"] == [0]
-
-
 def test_mutation_units_cover_every_core_module_and_tally_by_hand() -> None:
     import tomllib
 

@@ -86,3 +86,27 @@ def test_load_rejects_inconsistent_lengths(tmp_path: Path) -> None:
     np.savez(path, obs=np.zeros((4, 2)), acts=np.zeros((3, 1)), lengths=np.array([2]))
     with pytest.raises(DemonstrationsError, match="lengths do not match"):
         Demonstrations.load(path)
+
+
+def test_cut_falls_drops_the_last_steps_of_terminated_episodes_only() -> None:
+    def episode(length: int, terminated: bool) -> Episode:
+        obs = np.arange(length + 1, dtype=np.float32)[:, None]
+        acts = np.zeros((length, 1), np.float32)
+        return Episode(obs, acts, np.ones(length), terminated, not terminated)
+
+    demos = Demonstrations([episode(10, True), episode(6, False), episode(3, True)])
+    cut = demos.cut_falls(4)
+    assert [len(ep) for ep in cut.episodes] == [6, 6]  # the 3-step fall is dropped
+    first = cut.episodes[0]
+    assert not first.terminated and first.truncated
+    np.testing.assert_array_equal(first.obs[:, 0], np.arange(7))  # s_0 .. s_6
+    assert first.rewards is not None and len(first.rewards) == 6
+    assert cut.episodes[1] is demos.episodes[1] and cut.metadata["cut_expert_falls"] == 4
+    with pytest.raises(DemonstrationsError, match="nothing is left; cut fewer steps"):
+        Demonstrations([episode(3, True)]).cut_falls(4)
+    # An end the source could not tell apart stays whole, and its index follows it.
+    unsure = Demonstrations([episode(3, True), episode(10, True)], {"unsure_ends": [1]})
+    cut = unsure.cut_falls(4)
+    assert [len(ep) for ep in cut.episodes] == [10] and cut.metadata["unsure_ends"] == [0]
+    with pytest.raises(ValueError, match="steps must be a whole number"):
+        demos.cut_falls(0)
