@@ -6,7 +6,6 @@ from __future__ import annotations
 import csv
 import fcntl
 import hashlib
-import inspect
 import io
 import json
 import os
@@ -23,9 +22,8 @@ import numpy as np
 from stable_baselines3.common.utils import set_random_seed
 from tqdm.auto import tqdm
 
-from airl_wrappers import AIRLCallback
 from airl_wrappers.atomic import atomic_write_bytes
-from benchmarks.common import Record, read_curve, write_json
+from benchmarks.common import Record, package_defaults, read_curve, write_json
 
 
 class Grid:
@@ -53,7 +51,8 @@ class Grid:
             )
         write_json(stored, self.settings)
         self.code = code_version()
-        self.defaults = package_defaults()
+        # JSON-safe, as recorded: tuples become lists
+        self.defaults = json.loads(json.dumps(package_defaults(), default=str))
         self.results: dict[str, Record] = (
             json.loads(self.path.read_text()) if self.path.is_file() else {}
         )
@@ -150,24 +149,15 @@ def code_version() -> str:
     return commit + ("-dirty" if dirty else "")
 
 
-def package_defaults() -> dict[str, Any]:
-    """AIRLCallback's keyword defaults, JSON-safe: what a run's unset flags ran at. The work
-    directory's name hashes only the flags, so these are kept per run instead."""
-    parameters = inspect.signature(AIRLCallback.__init__).parameters.values()
-    defaults = {p.name: p.default for p in parameters if p.default is not inspect.Parameter.empty}
-    return json.loads(json.dumps(defaults, default=str))
-
-
 def changed_defaults(recorded: Mapping[str, Any] | None, current: Mapping[str, Any]) -> str:
-    """``name: old -> new`` for each default that differs; "" where none does, or where the
-    run predates this record (its code note above is all that can be said)."""
+    """``name: old -> new`` for each default the two share that differs; "" where none does,
+    or where the run predates this record (its code note above is all that can be said). An
+    option added or removed since is left out: new options default to the old behaviour."""
     if recorded is None:
         return ""
-    names = sorted(set(recorded) | set(current))
+    shared = sorted(set(recorded) & set(current))
     return ", ".join(
-        f"{n}: {recorded.get(n, 'absent')!r} -> {current.get(n, 'absent')!r}"
-        for n in names
-        if recorded.get(n, "absent") != current.get(n, "absent")
+        f"{n}: {recorded[n]!r} -> {current[n]!r}" for n in shared if recorded[n] != current[n]
     )
 
 

@@ -391,7 +391,7 @@ def test_grid_names_the_package_defaults_a_skipped_run_was_made_at(
     assert "STALE: a/seed0" in out and "absorbing_log_pi: 'auto' -> 'zero'" in out
     # A run recorded before defaults were kept (or restored by regrid) has nothing to compare.
     assert changed_defaults(None, grid.defaults) == ""
-    assert changed_defaults({"a": 1}, {"b": 2}) == "a: 1 -> 'absent', b: 'absent' -> 2"
+    assert changed_defaults({"a": 1, "b": [32]}, {"b": [64], "c": 2}) == "b: [32] -> [64]"
 
 
 def test_maze_figure_draws_a_state_only_reward_and_refuses_others(
