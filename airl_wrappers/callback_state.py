@@ -153,9 +153,10 @@ def snapshot_every(every: object, path: str | os.PathLike[str] | None) -> int | 
     ``save_reward_path`` to number the snapshots after."""
     if every is None:
         return None
+    rounds = require_count("save_reward_every", every, why="it counts rounds (rollouts)")
     if path is None:
         raise ValueError(
             f"save_reward_every={every!r} needs a save_reward_path to number the snapshots "
             "after (reward.airl gives reward-round00010.airl beside it)"
         )
-    return require_count("save_reward_every", every, why="it counts rounds (rollouts)")
+    return rounds

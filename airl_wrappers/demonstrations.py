@@ -8,6 +8,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import warnings
 import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -97,6 +98,14 @@ class Demonstrations:
             raise DemonstrationsError(
                 f"every demonstration terminates within {steps} steps: nothing is left; "
                 "cut fewer steps"
+            )
+        left = sum(self.episodes[i].terminated for i in unsure)
+        if left:
+            warnings.warn(
+                f"cut_falls left {left} terminated episode(s) whole: their source could not "
+                "tell a fall from a time limit (metadata 'unsure_ends', as in imitation's "
+                "files). Call resolve_time_limits first, or cut them by hand if they are falls",
+                stacklevel=2,
             )
         meta = self.metadata | {"cut_expert_falls": steps}
         if unsure:

@@ -97,7 +97,7 @@ def adam(params: Iterable[Any], lr: float, weight_decay: float) -> torch.optim.A
 def own_absorbing_group(absorbing_lr_scale: float, has_absorbing: bool) -> bool:
     """Whether r_abs gets an optimizer group of its own: with a learning-rate scale other
     than 1, which is also how a checkpoint's optimizer tells the scale it ran with."""
-    return has_absorbing and absorbing_lr_scale != 1.0
+    return bool(has_absorbing) and absorbing_lr_scale != 1.0
 
 
 class DiscriminatorTrainer:

@@ -12,7 +12,7 @@ import os
 import platform
 import subprocess
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from importlib.metadata import version
 from pathlib import Path
@@ -35,9 +35,11 @@ class Grid:
         name: str,
         settings: Mapping[str, Any],
         out_name: str | None = None,
+        without_airl: Collection[str] = (),
     ) -> None:
         """``name`` (with the settings' hash) names the default work directory, ``out_name``
-        (default ``name``) the outputs."""
+        (default ``name``) the outputs. ``without_airl`` names the methods that build no
+        AIRLCallback (a plain learner, a random policy), whose runs take no package default."""
         self.settings = json.loads(json.dumps(settings, default=str))
         digest = hashlib.sha256(json.dumps(self.settings, sort_keys=True).encode()).hexdigest()
         # Other settings get another default directory, so they never share checkpoints.
@@ -51,8 +53,11 @@ class Grid:
             )
         write_json(stored, self.settings)
         self.code = code_version()
-        # JSON-safe, as recorded: tuples become lists
-        self.defaults = json.loads(json.dumps(package_defaults(), default=str))
+        # The defaults a run takes: those its settings leave unset. JSON-safe, as recorded
+        # (tuples become lists). An "auto" is compared as "auto", not as what it resolves to.
+        taken = {k: v for k, v in package_defaults().items() if k not in self.settings}
+        self.defaults = json.loads(json.dumps(taken, default=str))
+        self.without_airl = set(without_airl)
         self.results: dict[str, Record] = (
             json.loads(self.path.read_text()) if self.path.is_file() else {}
         )
@@ -110,10 +115,10 @@ class Grid:
                         f"{self.workdir / key} and its entry in {self.path} to rerun it"
                     )
                 changed = changed_defaults(done.get("defaults"), self.defaults)
-                if changed:  # a flag left unset ran at another value then
+                if changed:  # an option left unset ran at another value then
                     tqdm.write(
-                        f"  STALE: {key} ran at other package defaults ({changed}); pass "
-                        "those values as flags to match it, or delete it as above to rerun it"
+                        f"  STALE: {key} ran at other package defaults ({changed}); to rerun "
+                        f"it at today's, delete {self.workdir / key} and its entry in {self.path}"
                     )
                 return False
             if claim.is_file() and _alive(int(claim.read_text() or 0)):
@@ -126,7 +131,9 @@ class Grid:
     def record(self, key: str, record: Record) -> None:
         """Add one finished run to ``results.json``, merged with what others finished."""
         with self.locked():
-            self.results[key] = record | {"code": self.code, "defaults": self.defaults}
+            method = key.rsplit("/", 1)[0]
+            took = {} if method in self.without_airl else {"defaults": self.defaults}
+            self.results[key] = record | {"code": self.code} | took
             write_json(self.path, self.results)
             (self.workdir / key / "claim.pid").unlink(missing_ok=True)
 

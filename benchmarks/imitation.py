@@ -216,7 +216,7 @@ def run_grid(
     settings |= optional_airl_kwargs(args)
     torch.set_num_threads(args.threads)  # tiny networks: more threads only contend
     name = f"imitation_{args.env.replace('/', '__')}"
-    grid = Grid(args.workdir, name, settings, name + suffix)
+    grid = Grid(args.workdir, name, settings, name + suffix, without_airl=("trpo",))
 
     def method(key: str, **airl: Any) -> Callable[[int], Record]:
         def run(seed: int) -> Record:

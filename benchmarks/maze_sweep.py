@@ -264,7 +264,8 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     budgets = {"base": BASE, "steps": args.steps, "reopt_steps": args.reopt_steps}
     budgets |= {"eval_episodes": args.eval_episodes, "snapshot_every": SNAPSHOT_EVERY}
-    grid = Grid(args.workdir, "maze_sweep", budgets)
+    scales = [f"{kind}-{maze}" for maze in VALIDATION for kind in ("oracle", "random")]
+    grid = Grid(args.workdir, "maze_sweep", budgets, without_airl=scales)
     if not args.summary_only:
         grid.run(make_methods(args, grid.workdir), args.seeds)
     with grid.locked():

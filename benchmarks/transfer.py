@@ -296,7 +296,7 @@ def main(argv: list[str] | None = None) -> int:
     out_name = name if args.demos is None else f"{name}_{args.demos.parent.name}"
     out_name += "_sampled" if args.sampled_demos else ""
     out_name += f"_{args.algo}" if args.algo != "trpo" else ""
-    grid = Grid(args.workdir, name, settings, out_name)
+    grid = Grid(args.workdir, name, settings, out_name, without_airl=("oracle", "random"))
     records = grid.run(make_methods(task, grid.workdir, args), args.seeds)
     if records is None:  # other processes are still running part of the grid
         return 0

@@ -374,22 +374,30 @@ def test_grid_shares_pairs_between_processes_and_merges_their_results(
 def test_grid_names_the_package_defaults_a_skipped_run_was_made_at(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    grid = Grid(tmp_path, "g", {"x": 1})
-    assert grid.defaults["entropy_weight"] == 0.1 and grid.defaults["absorbing_log_pi"] == "auto"
-    assert grid.run({"a": lambda seed: {"return": 1.0, "steps": 1}}, 1) is not None
-    assert json.loads((tmp_path / "results.json").read_text())["a/seed0"]["defaults"] == (
-        grid.defaults
-    )
+    from benchmarks.common import package_defaults
+
+    grid = Grid(tmp_path, "g", {"entropy_weight": 1.0}, without_airl=("plain",))
+    # The defaults a run takes: not the options its settings fix; tuples as JSON lists.
+    expected = {k: v for k, v in package_defaults().items() if k != "entropy_weight"}
+    assert grid.defaults == json.loads(json.dumps(expected)) and "entropy_weight" not in expected
+    assert isinstance(grid.defaults["g_hidden"], list)
+    methods = {"a": lambda seed: {"return": 1.0, "steps": 1}}
+    assert grid.run(methods | {"plain": lambda seed: {"return": 0.0, "steps": 1}}, 1)
+    stored = json.loads((tmp_path / "results.json").read_text())
+    assert stored["a/seed0"]["defaults"] == grid.defaults
+    assert "defaults" not in stored["plain/seed0"]
     capsys.readouterr()
-    # The same defaults: skipped quietly. A default changed since: skipped, named as stale.
-    grid.run({"a": lambda seed: {"return": 2.0, "steps": 1}}, 1)
+    # The same defaults, read back from disk: skipped quietly.
+    assert Grid(tmp_path, "g", {"entropy_weight": 1.0}).run(methods, 1) is not None
     assert "STALE" not in capsys.readouterr().out
-    later = Grid(tmp_path, "g", {"x": 1})
+    # A default changed since: skipped, and named as stale with what to delete.
+    later = Grid(tmp_path, "g", {"entropy_weight": 1.0})
     later.defaults = later.defaults | {"absorbing_log_pi": "zero"}
-    assert later.run({"a": lambda seed: {"return": 2.0, "steps": 1}}, 1) is not None
+    assert later.run(methods, 1) is not None
     out = capsys.readouterr().out
     assert "STALE: a/seed0" in out and "absorbing_log_pi: 'auto' -> 'zero'" in out
-    # A run recorded before defaults were kept (or restored by regrid) has nothing to compare.
+    assert f"delete {tmp_path / 'a/seed0'} and its entry in {tmp_path / 'results.json'}" in out
+    # A run recorded before defaults were kept, or added by hand to regrid, has none.
     assert changed_defaults(None, grid.defaults) == ""
     assert changed_defaults({"a": 1, "b": [32]}, {"b": [64], "c": 2}) == "b: [32] -> [64]"
 

@@ -106,7 +106,8 @@ def test_cut_falls_drops_the_last_steps_of_terminated_episodes_only() -> None:
         Demonstrations([episode(3, True)]).cut_falls(4)
     # An end the source could not tell apart stays whole, and its index follows it.
     unsure = Demonstrations([episode(3, True), episode(10, True)], {"unsure_ends": [1]})
-    cut = unsure.cut_falls(4)
+    with pytest.warns(UserWarning, match=r"left 1 terminated episode\(s\) whole"):
+        cut = unsure.cut_falls(4)
     assert [len(ep) for ep in cut.episodes] == [10] and cut.metadata["unsure_ends"] == [0]
     with pytest.raises(ValueError, match="steps must be a whole number"):
         demos.cut_falls(0)
