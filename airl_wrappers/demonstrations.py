@@ -99,12 +99,13 @@ class Demonstrations:
                 f"every demonstration terminates within {steps} steps: nothing is left; "
                 "cut fewer steps"
             )
-        left = sum(self.episodes[i].terminated for i in unsure)
+        left = sum(ep.terminated for i, ep in enumerate(self.episodes) if i in unsure)
         if left:
             warnings.warn(
                 f"cut_falls left {left} terminated episode(s) whole: their source could not "
                 "tell a fall from a time limit (metadata 'unsure_ends', as in imitation's "
-                "files). Call resolve_time_limits first, or cut them by hand if they are falls",
+                "files). resolve_time_limits marks the ones a time limit ended; if the rest "
+                "are falls, drop 'unsure_ends' from the metadata and cut again",
                 stacklevel=2,
             )
         meta = self.metadata | {"cut_expert_falls": steps}
