@@ -39,6 +39,8 @@ def test_regrid_restores_finished_runs_and_curves_so_nothing_reruns(tmp_path: Pa
     assert records is not None and [r["return"] for r in records["a"]] == [0.0, 1.0, 9.5]
     assert records["a"][2]["restored_from"] == "by hand, from the notes"
     assert records["a"][2]["steps"] == 20 and records["a"][2]["code"] == "unrecorded"
+    # Restored runs keep the package defaults they took; one added by hand has none.
+    assert records["a"][0]["defaults"] == again.defaults and "defaults" not in records["a"][2]
     assert {p: p.read_text() for p in workdir.glob("a/*/train/curve.csv")} == curves
     # A work directory with results is never overwritten, and a run is never added twice.
     with pytest.raises(SystemExit, match="already holds results"):
