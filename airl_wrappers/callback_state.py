@@ -92,7 +92,8 @@ class CallbackState:
         """A clear error where the checkpoint's absorbing options are not this run's (the
         defaults became "auto" in session 24). Older checkpoints hold no options: then only a
         mismatch of r_abs's own optimizer group, which a scale other than 1 adds, shows."""
-        here = [self.absorbing_log_pi, float(self.absorbing_lr_scale)]
+        scale = float(self.absorbing_lr_scale)
+        here = [self.absorbing_log_pi, scale]
         fix = (
             'pass the checkpoint\'s to resume it (the defaults became "auto" in session 24: '
             '"mean" and 30 for AIRL with Box actions; before, "zero" and 1)'
@@ -105,7 +106,7 @@ class CallbackState:
                 f"{here[1]!r}: {fix}"
             )
         groups = len(state["optimizer"]["param_groups"])
-        expected = 2 if own_absorbing_group(float(self.absorbing_lr_scale), config.absorbing) else 1
+        expected = 2 if own_absorbing_group(scale, config.absorbing) else 1
         if saved is None and groups != expected:
             was = "1" if groups == 1 else "not 1"
             raise ValueError(

@@ -85,10 +85,12 @@ class Demonstrations:
         unsure = set(self.metadata.get("unsure_ends", []))
         kept: list[Episode] = []
         still_unsure: list[int] = []
+        left = 0  # terminated episodes kept whole because their end is unsure
         for i, ep in enumerate(self.episodes):
             if not ep.terminated or i in unsure:
                 if i in unsure:
                     still_unsure.append(len(kept))
+                    left += ep.terminated
                 kept.append(ep)
             elif len(ep) > steps:
                 t = len(ep) - steps
@@ -99,7 +101,6 @@ class Demonstrations:
                 f"every demonstration terminates within {steps} steps: nothing is left; "
                 "cut fewer steps"
             )
-        left = sum(ep.terminated for i, ep in enumerate(self.episodes) if i in unsure)
         if left:
             warnings.warn(
                 f"cut_falls left {left} terminated episode(s) whole: their source could not "

@@ -154,6 +154,12 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def scale_runs() -> list[tuple[str, str, str]]:
+    """(method name, kind, maze) of the runs that fix each validation maze's scale: an oracle
+    and a random policy, neither of which builds an AIRLCallback."""
+    return [(f"{kind}-{maze}", kind, maze) for maze in VALIDATION for kind in ("oracle", "random")]
+
+
 def make_methods(args: argparse.Namespace, workdir: Path) -> dict[str, Any]:
     task = TASKS["pointmaze"]
     common: dict[str, Any] = {"n_envs": task.n_envs, "trpo": task.trpo, "normalize": False}
@@ -202,8 +208,7 @@ def make_methods(args: argparse.Namespace, workdir: Path) -> dict[str, Any]:
 
         return run
 
-    kinds = ("oracle", "random")
-    methods = {f"{kind}-{maze}": scale(kind, maze) for maze in VALIDATION for kind in kinds}
+    methods = {name: scale(kind, maze) for name, kind, maze in scale_runs()}
     return methods | {name: airl(name) for name in args.settings}
 
 
@@ -264,7 +269,7 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     budgets = {"base": BASE, "steps": args.steps, "reopt_steps": args.reopt_steps}
     budgets |= {"eval_episodes": args.eval_episodes, "snapshot_every": SNAPSHOT_EVERY}
-    scales = [f"{kind}-{maze}" for maze in VALIDATION for kind in ("oracle", "random")]
+    scales = [name for name, _, _ in scale_runs()]
     grid = Grid(args.workdir, "maze_sweep", budgets, without_airl=scales)
     if not args.summary_only:
         grid.run(make_methods(args, grid.workdir), args.seeds)
