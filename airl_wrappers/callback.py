@@ -8,31 +8,31 @@ returns and advantages, which SB3 computed before ``on_rollout_end``.
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Sequence
 from typing import Any, Literal
 
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 
 from airl_wrappers.callback_relabel import DIVERGED, BufferRelabel
-from airl_wrappers.callback_setup import RewardModelSetup, absorbing_choices
+from airl_wrappers.callback_setup import (
+    RewardModelSetup,
+    absorbing_choices,
+    current_share,
+    log_pi_floor,
+    require_on_policy,
+)
 from airl_wrappers.callback_state import CallbackState, snapshot_every, snapshot_path
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import DiscriminatorTrainer
-from airl_wrappers.errors import (
-    UnsupportedAlgorithmError,
-    one_of,
-    require_count,
-    require_finite,
-    require_number,
-)
+from airl_wrappers.errors import one_of, require_count, require_finite, require_number
 from airl_wrappers.formats import load_demonstrations
 from airl_wrappers.obs_scaling import ObsScaling, RunningMoments, check_obs_scaling
 from airl_wrappers.replay import RolloutReplay, rollout_rows, with_absorbing_rows
 from airl_wrappers.reward_net import GAILNet, RewardNet
+
+NEGATIVE_ALPHA = "a negative α rewards the policy for being certain"
 
 
 class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback):
@@ -208,12 +208,8 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             demonstrations = load_demonstrations(demonstrations)
         self.demonstrations = demonstrations
         self.state_only = state_only
-        self.entropy_weight = require_number(
-            "entropy_weight (α in f − α·log π)",
-            entropy_weight,
-            0,
-            why="a negative α rewards the policy for being certain",
-        )
+        alpha = "entropy_weight (α in f − α·log π)"
+        self.entropy_weight = require_number(alpha, entropy_weight, 0, why=NEGATIVE_ALPHA)
         self.log_pi = one_of("log_pi", log_pi, ("clipped", "sampled"))
         self.policy_reward = one_of("policy_reward", policy_reward, ("f", "g"))
         self.discriminator = one_of("discriminator", discriminator, ("airl", "gail"))
@@ -230,16 +226,8 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         self.disc_grad_penalty_every = require_count(
             "disc_grad_penalty_every", disc_grad_penalty_every, why="disc_grad_penalty=0 is off"
         )
-        if disc_log_pi_floor is not None and not -math.inf < disc_log_pi_floor < 0:
-            raise ValueError(
-                f"disc_log_pi_floor must be a finite number < 0 (nats per action dimension) or "
-                f"None, got {disc_log_pi_floor}: log π of a Discrete action is at most 0, so a "
-                "floor at or above 0 would erase it"
-            )
-        self.disc_log_pi_floor = None if disc_log_pi_floor is None else float(disc_log_pi_floor)
-        if replay_current_share is not None and not 0.0 <= replay_current_share <= 1.0:
-            raise ValueError(f"replay_current_share must be in [0, 1], got {replay_current_share}")
-        self.replay_current_share = replay_current_share
+        self.disc_log_pi_floor = log_pi_floor(disc_log_pi_floor)
+        self.replay_current_share = current_share(replay_current_share)
         self.absorbing = bool(absorbing)
         self.absorbing_weight = one_of("absorbing_weight", absorbing_weight, ("episode", "horizon"))
         # what was asked; `_set_up_run` resolves "auto" by the action space
@@ -259,12 +247,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
 
     # --- set-up -------------------------------------------------------------------------
     def _init_callback(self) -> None:
-        if not isinstance(self.model, OnPolicyAlgorithm):
-            raise UnsupportedAlgorithmError(
-                f"AIRLCallback works with on-policy algorithms (TRPO, PPO, A2C), not "
-                f"{type(self.model).__name__}: its replay buffer holds no rollout to relabel. "
-                "Use sb3_contrib.TRPO or stable_baselines3.PPO."
-            )
+        require_on_policy(self.model)
         self._set_up_run()
 
     # --- during the rollout --------------------------------------------------------------
@@ -288,11 +271,11 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         rows = rollout_rows(
             self.act_space, rec.obs, rec.next_obs, rec.terminated, rec.acts, buf.actions
         )
+        replayed = rows
         if self.uses_absorbing:
             weights = self._absorbing_weights(rec.terminated_lengths)
-            self.replay.add(with_absorbing_rows(rows, weights), self.generator)
-        else:
-            self.replay.add(rows, self.generator)
+            replayed = with_absorbing_rows(rows, weights)
+        self.replay.add(replayed, self.generator)
         if self.obs_moments is not None:
             self._update_scale(rows["obs"])
         metrics = self.train_discriminator()

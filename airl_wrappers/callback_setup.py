@@ -6,6 +6,7 @@ running scale's updates. A mixin of ``AIRLCallback``, which owns the attributes 
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -13,11 +14,18 @@ from typing import Any
 import numpy as np
 import torch
 from gymnasium import spaces
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize, unwrap_vec_normalize
 
 from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import DiscriminatorTrainer
-from airl_wrappers.errors import HORIZON_MESSAGE, VariableHorizonWarning, one_of, require_number
+from airl_wrappers.errors import (
+    HORIZON_MESSAGE,
+    UnsupportedAlgorithmError,
+    VariableHorizonWarning,
+    one_of,
+    require_number,
+)
 from airl_wrappers.formats import resolve_time_limits
 from airl_wrappers.obs_scaling import RunningMoments, initial_scale, running_dims
 from airl_wrappers.recorder import RolloutRecorder
@@ -34,6 +42,34 @@ def absorbing_choices(log_pi: str, lr_scale: float | str) -> tuple[str, float | 
             return choice, "auto"
         raise ValueError(f'absorbing_lr_scale must be "auto" or a number > 0, got {lr_scale!r}')
     return choice, require_number("absorbing_lr_scale", lr_scale, 0, above=True)
+
+
+def require_on_policy(model: object) -> None:
+    """An `UnsupportedAlgorithmError` unless ``model`` is an SB3 on-policy algorithm."""
+    if not isinstance(model, OnPolicyAlgorithm):
+        raise UnsupportedAlgorithmError(
+            f"AIRLCallback works with on-policy algorithms (TRPO, PPO, A2C), not "
+            f"{type(model).__name__}: its replay buffer holds no rollout to relabel. "
+            "Use sb3_contrib.TRPO or stable_baselines3.PPO."
+        )
+
+
+def log_pi_floor(floor: float | None) -> float | None:
+    """``disc_log_pi_floor`` checked: None, or a finite number below 0."""
+    if floor is not None and not -math.inf < floor < 0:
+        raise ValueError(
+            f"disc_log_pi_floor must be a finite number < 0 (nats per action dimension) or "
+            f"None, got {floor}: log π of a Discrete action is at most 0, so a floor at or "
+            "above 0 would erase it"
+        )
+    return None if floor is None else float(floor)
+
+
+def current_share(share: float | None) -> float | None:
+    """``replay_current_share`` checked: None, or a share in [0, 1]."""
+    if share is not None and not 0.0 <= share <= 1.0:
+        raise ValueError(f"replay_current_share must be in [0, 1], got {share}")
+    return share
 
 
 def resolve_absorbing(
