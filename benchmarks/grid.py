@@ -25,6 +25,13 @@ from tqdm.auto import tqdm
 from airl_wrappers.atomic import atomic_write_bytes
 from benchmarks.common import Record, package_defaults, read_curve, write_json
 
+# The options each method of the imitation and transfer grids sets itself, not a default.
+METHOD_OPTIONS = {
+    "airl_state_only": ("state_only",),
+    "airl_state_action": ("state_only",),
+    "gail": ("discriminator",),
+}
+
 
 class Grid:
     """The runs of one work directory: finished records in ``results.json``, settings fixed."""
@@ -36,10 +43,13 @@ class Grid:
         settings: Mapping[str, Any],
         out_name: str | None = None,
         without_airl: Collection[str] = (),
+        method_options: Mapping[str, Collection[str]] | None = None,
     ) -> None:
         """``name`` (with the settings' hash) names the default work directory, ``out_name``
         (default ``name``) the outputs. ``without_airl`` names the methods that build no
-        AIRLCallback (a plain learner, a random policy), whose runs take no package default."""
+        AIRLCallback (a plain learner, a random policy), whose runs take no package default;
+        ``method_options`` the options a method sets itself (``state_only`` for a state-action
+        run), which its runs do not take from the package either."""
         self.settings = json.loads(json.dumps(settings, default=str))
         digest = hashlib.sha256(json.dumps(self.settings, sort_keys=True).encode()).hexdigest()
         # Other settings get another default directory, so they never share checkpoints.
@@ -58,6 +68,7 @@ class Grid:
         taken = {k: v for k, v in package_defaults().items() if k not in self.settings}
         self.defaults = json.loads(json.dumps(taken, default=str))
         self.without_airl = set(without_airl)
+        self.method_options = {m: set(o) for m, o in (method_options or {}).items()}
         self.results: dict[str, Record] = (
             json.loads(self.path.read_text()) if self.path.is_file() else {}
         )
@@ -114,7 +125,9 @@ class Grid:
                         f"is {self.code}; if a change since then alters results, delete "
                         f"{self.workdir / key} and its entry in {self.path} to rerun it"
                     )
-                changed = changed_defaults(done.get("defaults"), self.defaults)
+                changed = changed_defaults(
+                    done.get("defaults"), self.taken_by(key.rsplit("/", 1)[0])
+                )
                 if changed:  # an option left unset ran at another value then
                     tqdm.write(
                         f"  STALE: {key} ran at other package defaults ({changed}); to rerun "
@@ -128,11 +141,16 @@ class Grid:
             claim.write_text(str(os.getpid()))
             return True
 
+    def taken_by(self, method: str) -> dict[str, Any]:
+        """The package defaults a run of ``method`` takes: the grid's, less what it sets."""
+        own = self.method_options.get(method, set())
+        return {k: v for k, v in self.defaults.items() if k not in own}
+
     def record(self, key: str, record: Record) -> None:
         """Add one finished run to ``results.json``, merged with what others finished."""
         with self.locked():
             method = key.rsplit("/", 1)[0]
-            took = {} if method in self.without_airl else {"defaults": self.defaults}
+            took = {} if method in self.without_airl else {"defaults": self.taken_by(method)}
             self.results[key] = record | {"code": self.code} | took
             write_json(self.path, self.results)
             (self.workdir / key / "claim.pid").unlink(missing_ok=True)

@@ -67,7 +67,7 @@ from benchmarks.common import (
     true_return,
     with_n_steps,
 )
-from benchmarks.grid import Grid, report, summarize
+from benchmarks.grid import METHOD_OPTIONS, Grid, report, summarize
 
 
 @dataclass
@@ -216,7 +216,14 @@ def run_grid(
     settings |= optional_airl_kwargs(args)
     torch.set_num_threads(args.threads)  # tiny networks: more threads only contend
     name = f"imitation_{args.env.replace('/', '__')}"
-    grid = Grid(args.workdir, name, settings, name + suffix, without_airl=("trpo",))
+    grid = Grid(
+        args.workdir,
+        name,
+        settings,
+        name + suffix,
+        without_airl=("trpo",),
+        method_options=METHOD_OPTIONS,
+    )
 
     def method(key: str, **airl: Any) -> Callable[[int], Record]:
         def run(seed: int) -> Record:

@@ -72,7 +72,7 @@ from benchmarks.common import (
     true_return,
     with_n_steps,
 )
-from benchmarks.grid import Grid, Panel, report, summarize
+from benchmarks.grid import METHOD_OPTIONS, Grid, Panel, report, summarize
 from benchmarks.maze_figure import plot_maze_reward
 from benchmarks.maze_metrics import reward_metrics
 
@@ -296,7 +296,14 @@ def main(argv: list[str] | None = None) -> int:
     out_name = name if args.demos is None else f"{name}_{args.demos.parent.name}"
     out_name += "_sampled" if args.sampled_demos else ""
     out_name += f"_{args.algo}" if args.algo != "trpo" else ""
-    grid = Grid(args.workdir, name, settings, out_name, without_airl=("oracle", "random"))
+    grid = Grid(
+        args.workdir,
+        name,
+        settings,
+        out_name,
+        without_airl=("oracle", "random"),
+        method_options=METHOD_OPTIONS,
+    )
     records = grid.run(make_methods(task, grid.workdir, args), args.seeds)
     if records is None:  # other processes are still running part of the grid
         return 0

@@ -397,6 +397,13 @@ def test_grid_names_the_package_defaults_a_skipped_run_was_made_at(
     out = capsys.readouterr().out
     assert "STALE: a/seed0" in out and "absorbing_log_pi: 'auto' -> 'zero'" in out
     assert f"delete {tmp_path / 'a/seed0'} and its entry in {tmp_path / 'results.json'}" in out
+    # A method that sets an option itself (a state-action run's state_only) does not take it.
+    own = Grid(tmp_path / "own", "g", {}, method_options={"sa": ("state_only",)})
+    assert own.run({"sa": methods["a"], "a": methods["a"]}, 1) is not None
+    stored = json.loads((tmp_path / "own" / "results.json").read_text())
+    assert "state_only" not in stored["sa/seed0"]["defaults"]
+    assert stored["a/seed0"]["defaults"]["state_only"] is True
+    assert stored["sa/seed0"]["defaults"] == own.taken_by("sa") != own.defaults
     # A run recorded before defaults were kept, or added by hand to regrid, has none.
     assert changed_defaults(None, grid.defaults) == ""
     assert changed_defaults({"a": 1, "b": [32]}, {"b": [64], "c": 2}) == "b: [32] -> [64]"
