@@ -25,11 +25,12 @@ from tqdm.auto import tqdm
 from airl_wrappers.atomic import atomic_write_bytes
 from benchmarks.common import Record, package_defaults, read_curve, write_json
 
-# The options each method of the imitation and transfer grids sets itself, not a default.
+# The options each method of the imitation and transfer grids sets itself, not a default
+# (GAIL's D(s, a) has no h and always sees the action).
 METHOD_OPTIONS = {
-    "airl_state_only": ("state_only",),
-    "airl_state_action": ("state_only",),
-    "gail": ("discriminator",),
+    "airl_state_only": ("state_only", "replay_iterations"),
+    "airl_state_action": ("state_only", "replay_iterations"),
+    "gail": ("discriminator", "replay_iterations", "state_only", "h_hidden"),
 }
 
 

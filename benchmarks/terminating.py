@@ -89,7 +89,8 @@ def main(argv: list[str] | None = None) -> int:
     settings |= {"reopt_round": args.reopt_round} if args.reopt_round else {}
     settings |= {"package_defaults": package_defaults()}  # a changed default: a new directory
     name = f"terminating_{args.env.replace('/', '__')}"
-    grid = Grid(args.workdir, name, settings)
+    own = {method: tuple(kwargs) for method, kwargs in METHODS.items()}
+    grid = Grid(args.workdir, name, settings, method_options=own)
     if args.cut_expert_falls:
         cut = load_demonstrations(demos).cut_falls(args.cut_expert_falls)
         demos = cut.save(grid.workdir / f"demos_cut{args.cut_expert_falls}.npz")

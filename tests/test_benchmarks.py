@@ -404,6 +404,15 @@ def test_grid_names_the_package_defaults_a_skipped_run_was_made_at(
     assert "state_only" not in stored["sa/seed0"]["defaults"]
     assert stored["a/seed0"]["defaults"]["state_only"] is True
     assert stored["sa/seed0"]["defaults"] == own.taken_by("sa") != own.defaults
+    # An option the method sets is never stale for it, even if an old record kept it.
+    stored["sa/seed0"]["defaults"]["state_only"] = True
+    (tmp_path / "own" / "results.json").write_text(json.dumps(stored))
+    later_own = Grid(tmp_path / "own", "g", {}, method_options={"sa": ("state_only",)})
+    later_own.defaults = later_own.defaults | {"state_only": False}
+    capsys.readouterr()
+    assert later_own.run({"sa": methods["a"], "a": methods["a"]}, 1) is not None
+    out = capsys.readouterr().out
+    assert "STALE: a/seed0" in out and "STALE: sa/seed0" not in out
     # A run recorded before defaults were kept, or added by hand to regrid, has none.
     assert changed_defaults(None, grid.defaults) == ""
     assert changed_defaults({"a": 1, "b": [32]}, {"b": [64], "c": 2}) == "b: [32] -> [64]"
