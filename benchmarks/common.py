@@ -129,6 +129,10 @@ def add_common_flags(parser: argparse.ArgumentParser) -> None:
     add("--no-progress", action="store_true", help="no SB3 progress bars")
 
 
+# What every imitation and transfer AIRL run passes besides its grid's settings: App. D's
+# replay of 20 rollouts (its flag, where given, overrides it).
+FIXED_AIRL_KWARGS: dict[str, Any] = {"replay_iterations": 20}
+
 # AIRLCallback arguments that the benchmarks take as flags (see add_common_flags).
 AIRL_FLAGS = (
     "disc_weight_decay",

@@ -23,14 +23,14 @@ from stable_baselines3.common.utils import set_random_seed
 from tqdm.auto import tqdm
 
 from airl_wrappers.atomic import atomic_write_bytes
-from benchmarks.common import Record, package_defaults, read_curve, write_json
+from benchmarks.common import FIXED_AIRL_KWARGS, Record, package_defaults, read_curve, write_json
 
 # The options each method of the imitation and transfer grids sets itself, not a default
 # (GAIL's D(s, a) has no h and always sees the action).
 METHOD_OPTIONS = {
-    "airl_state_only": ("state_only", "replay_iterations"),
-    "airl_state_action": ("state_only", "replay_iterations"),
-    "gail": ("discriminator", "replay_iterations", "state_only", "h_hidden"),
+    "airl_state_only": ("state_only", *FIXED_AIRL_KWARGS),
+    "airl_state_action": ("state_only", *FIXED_AIRL_KWARGS),
+    "gail": ("discriminator", "state_only", "h_hidden", *FIXED_AIRL_KWARGS),
 }
 
 

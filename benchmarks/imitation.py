@@ -53,6 +53,7 @@ import airl_wrappers.envs  # noqa: F401  (registers our envs)
 from airl_wrappers.data import demos_key, demos_path, env_id_of, manifest
 from airl_wrappers.demonstrations import Demonstrations, DemonstrationsError
 from benchmarks.common import (
+    FIXED_AIRL_KWARGS,
     MUJOCO_TRPO,
     POLICY_KWARGS,
     Phase,
@@ -230,7 +231,7 @@ def run_grid(
             airl_kwargs = None  # "trpo": the true reward
             if key != "trpo":
                 airl_kwargs = airl | {"demonstrations": str(demos), "seed": seed}
-                airl_kwargs |= {"entropy_weight": config.entropy_weight, "replay_iterations": 20}
+                airl_kwargs |= {"entropy_weight": config.entropy_weight} | FIXED_AIRL_KWARGS
                 airl_kwargs |= optional_airl_kwargs(args)
                 if key != "gail":  # GAIL learns no reward
                     # The final reward is kept for probes (it costs one small file a run).

@@ -57,6 +57,7 @@ import torch
 import airl_wrappers.envs  # noqa: F401  (registers the maze and ant envs)
 from airl_wrappers.data import demos_key, demos_path
 from benchmarks.common import (
+    FIXED_AIRL_KWARGS,
     MUJOCO_TRPO,
     POLICY_KWARGS,
     Phase,
@@ -228,7 +229,7 @@ def make_methods(
         run = workdir / method / f"seed{seed}"
         demos = args.demos or demos_path(task.train_id, args.sampled_demos)
         airl |= {"demonstrations": str(demos), "seed": seed}
-        airl |= {"entropy_weight": task.entropy_weight, "replay_iterations": 20}
+        airl |= {"entropy_weight": task.entropy_weight} | FIXED_AIRL_KWARGS
         airl |= optional_airl_kwargs(args)
         reward_out = None if airl.get("discriminator") == "gail" else run / "reward.airl"
         if reward_out is not None:
