@@ -44,6 +44,8 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
     by the space's bounds, 4 discriminator samples per env step, and the policy trained on
     g − α·log π with App. D's α = 0.1, with which the AIRL policy imitates as well. Scored
     once on the test maze, the saved state-only reward re-optimises to 0.99 of the oracle.
+    λ was chosen again in session 20 on the mazes, Pendulum and the authors' ant, and the
+    absorbing-state options in session 24 on four terminating validation envs (below).
     They were chosen inside TRPO: with rl-zoo3's tuned PPO on Pendulum the AIRL policy reached
     0.65 of the expert and no saved reward re-optimised (docs/faq.md, "TRPO or PPO?").
 
@@ -121,7 +123,9 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             and 0 0.45.
         disc_grad_penalty_every: take the gradient penalty on every this-many-th
             discriminator step only, at that many times λ (a lazy penalty, Karras et al.
-            2020): the penalty is about half a step's cost. 1 is every step.
+            2020): in a tight loop the penalty is about half a step's cost; in a run, every
+            4th step moved the overhead by about 1-2 points (docs/results.md, session 26).
+            1 is every step.
         disc_log_pi_floor: the lowest log π(a|s), in nats per action dimension (a Box's
             width; 1 for Discrete), that the discriminator's logit f − log π uses; ``None``
             uses log π as it is. A policy whose mass has left every expert action (Swimmer's
