@@ -209,20 +209,20 @@ class LearnedReward:
         """γ·r_abs / (1 − γ): the learned reward of the absorbing state, summed over its
         discounted infinite tail, which a true termination earns (0 without absorbing states).
         The wrappers add it to the reward of a terminating step."""
-        with torch.no_grad():
+        with torch.inference_mode():  # cheaper per call than no_grad
             return float(self.net.absorbing_value())
 
     def g(self, obs: np.ndarray, acts: np.ndarray | None = None) -> np.ndarray:
         """g(s) or g(s, a) of Eq. (4): the learned, disentangled reward."""
         o, single = self._obs(obs)
-        with torch.no_grad():
+        with torch.inference_mode():
             out = self.net.g(o, self._acts(acts, len(o))).numpy()
         return out[0] if single else out
 
     def h(self, obs: np.ndarray) -> np.ndarray:
         """h(s) of Eq. (4): the learned shaping potential (≈ V*(s) + const)."""
         o, single = self._obs(obs)
-        with torch.no_grad():
+        with torch.inference_mode():
             out = self.net.h(o).numpy()
         return out[0] if single else out
 
@@ -237,7 +237,7 @@ class LearnedReward:
         o, single = self._obs(obs)
         o_next, _ = self._obs(next_obs)
         done = torch.as_tensor(np.asarray(terminated, dtype=np.float32).reshape(-1))
-        with torch.no_grad():
+        with torch.inference_mode():
             out = self.net.f(o, self._acts(acts, len(o)), o_next, done).numpy()
         return out[0] if single else out
 

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import torch
 from torch import nn
+from torch.nn import functional as F
 
 
 @dataclass(frozen=True)
@@ -49,6 +50,20 @@ def mlp(in_dim: int, hidden: Sequence[int], out_dim: int = 1) -> nn.Sequential:
         in_dim = width
     layers.append(nn.Linear(in_dim, out_dim))
     return nn.Sequential(*layers)
+
+
+def run_mlp(layers: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
+    """``layers(x)`` for an `mlp`, by the same ``F.linear`` and ``F.relu`` calls that its
+    modules make, so bit-identical; without ``nn.Module``'s per-call dispatch, which is most
+    of a one-row forward pass (a wrapped env's reward on every step)."""
+    for layer in layers:
+        if isinstance(layer, nn.Linear):
+            x = F.linear(x, layer.weight, layer.bias)
+        elif isinstance(layer, nn.ReLU):
+            x = F.relu(x)
+        else:
+            raise TypeError(f"run_mlp takes Linear and ReLU layers, not {type(layer).__name__}")
+    return x
 
 
 class _Normalized(nn.Module):
@@ -129,11 +144,11 @@ class RewardNet(_Normalized):
             if acts is None:
                 raise ValueError("this reward is state-action: g(s, a) needs the actions")
             x = torch.cat([x, acts], dim=-1)
-        return self.g_net(x).squeeze(-1)
+        return run_mlp(self.g_net, x).squeeze(-1)
 
     def h(self, obs: torch.Tensor) -> torch.Tensor:
         """h_φ(s): the shaping potential of Eq. (4), shape (N,)."""
-        return self.h_net(self.normalize(obs)).squeeze(-1)
+        return run_mlp(self.h_net, self.normalize(obs)).squeeze(-1)
 
     def f(
         self,
@@ -165,7 +180,7 @@ class GAILNet(_Normalized):
 
     def logits(self, obs: torch.Tensor, acts: torch.Tensor) -> torch.Tensor:
         """d(s, a) = log D − log(1 − D), shape (N,)."""
-        return self.d_net(torch.cat([self.normalize(obs), acts], dim=-1)).squeeze(-1)
+        return run_mlp(self.d_net, torch.cat([self.normalize(obs), acts], dim=-1)).squeeze(-1)
 
 
 def make_net(

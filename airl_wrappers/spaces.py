@@ -28,7 +28,7 @@ def check_supported(observation_space: spaces.Space[Any], action_space: spaces.S
 def obs_dim(space: spaces.Space[Any]) -> int:
     """Width of a flattened observation."""
     assert isinstance(space, spaces.Box)
-    return int(np.prod(space.shape))
+    return math.prod(space.shape)  # not np.prod: this runs on every wrapped env step
 
 
 def action_dim(space: spaces.Space[Any]) -> int:
@@ -36,7 +36,7 @@ def action_dim(space: spaces.Space[Any]) -> int:
     if isinstance(space, spaces.Discrete):
         return int(space.n)
     assert isinstance(space, spaces.Box)
-    return int(np.prod(space.shape))
+    return math.prod(space.shape)
 
 
 def action_factors(space: spaces.Space[Any]) -> int:

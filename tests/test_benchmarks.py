@@ -45,6 +45,7 @@ from benchmarks import (
     terminating_ant,
     train_experts,
     transfer,
+    wrapper_overhead,
 )
 from benchmarks.common import Phase, read_curve, train_phase
 from benchmarks.grid import Grid, changed_defaults
@@ -1032,3 +1033,12 @@ def test_reopt_probe_takes_an_imitation_envs_learner_on_that_env(
     with pytest.raises(SystemExit) as exit_info:
         reopt_probe.main([*argv, "--env", "CartPole-v1"])
     assert exit_info.value.code == 2 and "leave --env out" in capsys.readouterr().err
+
+
+def test_wrapper_overhead_times_bare_and_wrapped_steps_and_writes_them(tmp_path: Path) -> None:
+    out = tmp_path / "w.json"
+    assert wrapper_overhead.main(["--env", "Pendulum-v1", "--steps", "20", "--repeats", "2",
+                                  "--out", str(out)]) == 0  # fmt: skip
+    row = json.loads(out.read_text())["Pendulum-v1"]
+    assert row["bare_us"] > 0 and row["wrapped_us"] > 0
+    assert row["ratio"] == pytest.approx(row["bare_us"] / row["wrapped_us"], rel=0.02)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from airl_wrappers.reward_net import RewardNet, RewardNetConfig
+from airl_wrappers.reward_net import RewardNet, RewardNetConfig, mlp, run_mlp
 
 
 def set_linear(layer: torch.nn.Module, weight: list[float], bias: float) -> None:
@@ -144,3 +144,24 @@ def test_make_net_builds_the_kind_asked_for_with_its_scaling() -> None:
         np.testing.assert_array_equal(net.obs_std.numpy(), std)
     with pytest.raises(ValueError, match="unknown discriminator kind 'other'"):
         make_net(RewardNetConfig(2, 1, kind="other"))
+
+
+def test_run_mlp_is_the_sequential_call_bit_for_bit_with_the_same_gradients() -> None:
+    torch.manual_seed(0)
+    x = torch.randn(64, 5)
+    for hidden in ((), (7,), (32, 32)):
+        layers = mlp(5, hidden)
+        w = torch.randn(64, 1)
+        assert torch.equal(run_mlp(layers, x), layers(x))
+        grads = []
+        for functional in (False, True):
+            layers.zero_grad()
+            ((run_mlp(layers, x) if functional else layers(x)) * w).sum().backward()
+            grads.append([p.grad.clone() for p in layers.parameters() if p.grad is not None])
+        assert len(grads[0]) == len(grads[1]) == 2 * (len(hidden) + 1)
+        assert all(torch.equal(a, b) for a, b in zip(*grads, strict=True))
+
+
+def test_run_mlp_refuses_a_layer_it_does_not_know() -> None:
+    with pytest.raises(TypeError, match="Tanh"):
+        run_mlp(torch.nn.Sequential(torch.nn.Linear(2, 2), torch.nn.Tanh()), torch.zeros(1, 2))
