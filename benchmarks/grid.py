@@ -243,18 +243,29 @@ def report(
     rows = []
     for method in summary:
         for seed in range(first_seed, first_seed + seeds):
-            for path in sorted((grid.workdir / method / f"seed{seed}").glob("*/curve.csv")):
-                for steps, ret, n in read_curve(path):
-                    rows.append([method, seed, path.parent.name, steps, ret, n])
-    buffer = io.StringIO()
-    header = ["method", "seed", "phase", "steps", "return", "episodes"]
-    csv.writer(buffer).writerows([header, *rows])
-    atomic_write_bytes(out / f"{grid.name}_curves.csv", buffer.getvalue().encode())
+            rows += curve_rows(grid.workdir, method, seed)
+    write_curves(out / f"{grid.name}_curves.csv", rows)
     plot_curves(rows, out / f"{grid.name}_curves.png", panels)
     print(f"\n{grid.name}: true return, {seeds} seed(s) -> {out / grid.name}.json")
     for method, row in summary.items():
         norm = "n/a" if row["normalized"] is None else f"{row['normalized']:.3f}"
         print(f"  {method:18s} {row['mean']:10.2f} ± {row['std']:8.2f}   normalized {norm}")
+
+
+def curve_rows(workdir: Path, method: str, seed: int) -> list[list[Any]]:
+    """(method, seed, phase, steps, return, episodes) for every phase curve of one run."""
+    rows = []
+    for path in sorted((workdir / method / f"seed{seed}").glob("*/curve.csv")):
+        rows += [[method, seed, path.parent.name, *row] for row in read_curve(path)]
+    return rows
+
+
+def write_curves(path: Path, rows: Sequence[Sequence[Any]]) -> None:
+    """A grid's ``<name>_curves.csv`` (what `benchmarks.regrid` reads back), atomically."""
+    buffer = io.StringIO()
+    header = ["method", "seed", "phase", "steps", "return", "episodes"]
+    csv.writer(buffer).writerows([header, *rows])
+    atomic_write_bytes(path, buffer.getvalue().encode())
 
 
 def plot_curves(rows: Sequence[Sequence[Any]], path: Path, panels: Sequence[Panel]) -> None:

@@ -10,6 +10,13 @@ settings name. A run finished after the last summary was written can be added by
 ``--add KEY RETURN NOTE``; the note (where the number came from) is kept in its record, and
 such a run has no curve. Nothing is overwritten: a work directory that already holds results
 is refused.
+
+A grid that has not finished has no published outputs yet. ``--save-from WORKDIR`` writes them
+for its finished runs (the same two files, under ``prefix``), so that a grid spread over
+sessions can be committed part-done and rebuilt on a new machine:
+
+    python -m benchmarks.regrid docs/results/session27/transfer_ant_partial \
+        --save-from runs/benchmarks/transfer_ant-5c539b3c --command "python -m benchmarks..."
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ import json
 from pathlib import Path
 
 from benchmarks.common import write_curve, write_json
+from benchmarks.grid import curve_rows, write_curves
 
 
 def regrid(prefix: Path, added: list[tuple[str, float, str]], workdir: Path | None = None) -> Path:
@@ -53,6 +61,32 @@ def regrid(prefix: Path, added: list[tuple[str, float, str]], workdir: Path | No
     return workdir
 
 
+def save_partial(workdir: Path, prefix: Path, command: str) -> Path:
+    """Write ``prefix``'s settings and curves from ``workdir``'s finished runs; returns the
+    settings file. Unfinished runs are left out: on a new machine they start over."""
+    settings, results = workdir / "settings.json", workdir / "results.json"
+    if not settings.is_file() or not results.is_file():
+        raise SystemExit(f"{workdir} holds no finished runs (no settings.json or results.json)")
+    runs = json.loads(results.read_text())
+    info = {
+        "command": command,
+        "settings": json.loads(settings.read_text()),
+        "workdir": str(workdir),
+        "runs": dict(sorted(runs.items())),
+        "partial": f"{len(runs)} finished run(s); written by benchmarks.regrid --save-from",
+    }
+    rows = []
+    for key in sorted(runs):
+        method, seed = key.rsplit("/seed", 1)
+        rows += curve_rows(workdir, method, int(seed))
+    out = prefix.with_name(prefix.name + "_settings.json")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_json(out, info)
+    write_curves(prefix.with_name(prefix.name + "_curves.csv"), rows)
+    print(f"{out}: {len(runs)} finished run(s), {len(rows)} curve point(s)")
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("prefix", type=Path, help="OUT/<name>, as the benchmark wrote it")
@@ -65,7 +99,17 @@ def main() -> None:
         metavar=("KEY", "RETURN", "NOTE"),
         help="a finished run missing from the outputs, e.g. gail/seed2 2500.3 'docs/results.md'",
     )
+    parser.add_argument(
+        "--save-from",
+        type=Path,
+        metavar="WORKDIR",
+        help="instead: write PREFIX's outputs from this work directory's finished runs",
+    )
+    parser.add_argument("--command", default="", help="with --save-from: the grid's command")
     args = parser.parse_args()
+    if args.save_from is not None:
+        save_partial(args.save_from, args.prefix, args.command)
+        return
     regrid(args.prefix, [(k, float(r), n) for k, r, n in args.add], args.workdir)
 
 

@@ -11,7 +11,7 @@ import pytest
 
 from benchmarks.common import CURVE_HEADER
 from benchmarks.grid import Grid, report, summarize
-from benchmarks.regrid import regrid
+from benchmarks.regrid import regrid, save_partial
 
 
 def test_regrid_restores_finished_runs_and_curves_so_nothing_reruns(tmp_path: Path) -> None:
@@ -51,3 +51,34 @@ def test_regrid_restores_finished_runs_and_curves_so_nothing_reruns(tmp_path: Pa
     with pytest.raises(SystemExit, match="not found"):
         regrid(out / "nothing", [], workdir)
     assert json.loads((out / "g_settings.json").read_text())["settings"] == {"x": 1}
+
+
+def test_a_part_done_grid_saved_with_save_partial_is_rebuilt_and_only_the_rest_reruns(
+    tmp_path: Path,
+) -> None:
+    workdir, prefix = tmp_path / "work", tmp_path / "out" / "g_partial"
+    ran: list[int] = []
+
+    def run(seed: int) -> dict[str, Any]:
+        ran.append(seed)
+        curve = workdir / "a" / f"seed{seed}" / "train" / "curve.csv"
+        curve.parent.mkdir(parents=True, exist_ok=True)
+        curve.write_text(CURVE_HEADER + f"10,{seed + 0.5},3\n")
+        return {"return": float(seed), "steps": 10}
+
+    assert Grid(workdir, "g", {"x": 1}).run({"a": run}, 1) is not None  # seed 0 of 2 done
+    unfinished = workdir / "a" / "seed1" / "train" / "curve.csv"  # a run cut off mid-way
+    unfinished.parent.mkdir(parents=True)
+    unfinished.write_text(CURVE_HEADER + "10,7.0,3\n")
+    save_partial(workdir, prefix, "the grid's command")
+    info = json.loads((tmp_path / "out" / "g_partial_settings.json").read_text())
+    assert list(info["runs"]) == ["a/seed0"] and info["command"] == "the grid's command"
+    assert "7.0" not in (tmp_path / "out" / "g_partial_curves.csv").read_text()
+    shutil.rmtree(workdir)
+
+    regrid(prefix, [], workdir)
+    records = Grid(workdir, "g", {"x": 1}).run({"a": run}, 2)
+    assert ran == [0, 1]  # seed 0 restored; only seed 1 ran again
+    assert records is not None and [r["return"] for r in records["a"]] == [0.0, 1.0]
+    with pytest.raises(SystemExit, match="no finished runs"):
+        save_partial(tmp_path / "empty", prefix, "")
