@@ -124,7 +124,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         disc_grad_penalty_every: take the gradient penalty on every this-many-th
             discriminator step only, at that many times λ (a lazy penalty, Karras et al.
             2020): in a tight loop the penalty is about half a step's cost; in a run, every
-            4th step moved the overhead by about 1-2 points (docs/results.md, session 26).
+            4th step moved the overhead by one to three points (docs/results.md, session 24).
             1 is every step.
         disc_log_pi_floor: the lowest log π(a|s), in nats per action dimension (a Box's
             width; 1 for Discrete), that the discriminator's logit f − log π uses; ``None``

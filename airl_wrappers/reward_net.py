@@ -57,9 +57,10 @@ def run_mlp(layers: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
     modules make, so bit-identical; without ``nn.Module``'s per-call dispatch, which is most
     of a one-row forward pass (a wrapped env's reward on every step)."""
     for layer in layers:
-        if isinstance(layer, nn.Linear):
+        # exact types, as `logit_backprop` checks: a subclass may override forward
+        if type(layer) is nn.Linear:
             x = F.linear(x, layer.weight, layer.bias)
-        elif isinstance(layer, nn.ReLU):
+        elif type(layer) is nn.ReLU:
             x = F.relu(x)
         else:
             raise TypeError(f"run_mlp takes Linear and ReLU layers, not {type(layer).__name__}")

@@ -27,7 +27,7 @@ import json
 from pathlib import Path
 
 from benchmarks.common import write_curve, write_json
-from benchmarks.grid import curve_rows, write_curves
+from benchmarks.curves import curve_rows, write_curves
 
 
 def regrid(prefix: Path, added: list[tuple[str, float, str]], workdir: Path | None = None) -> Path:
@@ -67,7 +67,12 @@ def save_partial(workdir: Path, prefix: Path, command: str) -> Path:
     settings, results = workdir / "settings.json", workdir / "results.json"
     if not settings.is_file() or not results.is_file():
         raise SystemExit(f"{workdir} holds no finished runs (no settings.json or results.json)")
+    if prefix.with_name(prefix.name + ".json").is_file():
+        raise SystemExit(f"{prefix}.json exists: that grid was published whole; use another prefix")
     runs = json.loads(results.read_text())
+    odd = [key for key in runs if not key.rpartition("/seed")[2].isdigit()]
+    if odd:
+        raise SystemExit(f"{results}: run keys {odd} are not METHOD/seedK; fix them by hand first")
     info = {
         "command": command,
         "settings": json.loads(settings.read_text()),
@@ -103,11 +108,14 @@ def main() -> None:
         "--save-from",
         type=Path,
         metavar="WORKDIR",
-        help="instead: write PREFIX's outputs from this work directory's finished runs",
+        help="instead: write PREFIX's outputs from this work directory's finished runs; give "
+        "the path the grid itself uses (runs/benchmarks/NAME-HASH), which they record",
     )
     parser.add_argument("--command", default="", help="with --save-from: the grid's command")
     args = parser.parse_args()
     if args.save_from is not None:
+        if args.add or args.workdir:
+            parser.error("--save-from writes outputs; --add and --workdir restore them")
         save_partial(args.save_from, args.prefix, args.command)
         return
     regrid(args.prefix, [(k, float(r), n) for k, r, n in args.add], args.workdir)

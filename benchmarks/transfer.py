@@ -73,7 +73,8 @@ from benchmarks.common import (
     true_return,
     with_n_steps,
 )
-from benchmarks.grid import METHOD_OPTIONS, Grid, Panel, report, summarize
+from benchmarks.curves import Panel
+from benchmarks.grid import METHOD_OPTIONS, Grid, report, summarize
 from benchmarks.maze_figure import plot_maze_reward
 from benchmarks.maze_metrics import reward_metrics
 

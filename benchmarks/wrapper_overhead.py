@@ -2,8 +2,8 @@
 
     python -m benchmarks.wrapper_overhead --env Pendulum-v1 HalfCheetah-v5 --steps 5000
 
-For each env, a reward with the package's default networks (a 2×32 g, state-only; fresh
-weights: the cost does not depend on their values) is saved and loaded as a user would, and
+For each env, a reward with a 2×32 state-only g, as `AIRLCallback` builds by default (fresh
+weights: the cost does not depend on their values), is saved and loaded as a user would, and
 the same random actions are stepped through the bare env and the wrapped one, alternating in
 ``--repeats`` blocks so that load on the machine hits both alike. Prints µs per step and the
 ratio bare / wrapped (1.0: the wrapper is free). This is the per-step cost a re-optimisation
@@ -27,6 +27,7 @@ import airl_wrappers.envs  # noqa: F401  (registers the package's envs)
 from airl_wrappers import LearnedRewardWrapper, RewardNet, RewardNetConfig, load_reward
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.spaces import action_dim, obs_dim
+from benchmarks.common import package_defaults
 
 
 def per_step_seconds(env: gym.Env[Any, Any], actions: list[Any]) -> float:
@@ -46,7 +47,7 @@ def measure(env_id: str, steps: int, repeats: int, directory: Path) -> dict[str,
     config = RewardNetConfig(
         obs_dim=obs_dim(bare.observation_space),
         act_dim=action_dim(bare.action_space),
-        g_hidden=(32, 32),
+        g_hidden=tuple(package_defaults()["g_hidden"]),
     )
     path = save_reward_file(
         directory / f"{env_id.replace('/', '_')}.airl",
@@ -61,6 +62,8 @@ def measure(env_id: str, steps: int, repeats: int, directory: Path) -> dict[str,
     for _ in range(repeats):
         times["bare"].append(per_step_seconds(bare, actions))
         times["wrapped"].append(per_step_seconds(wrapped, actions))
+    bare.close()
+    wrapped.close()
     bare_s, wrapped_s = (float(np.median(times[k])) for k in ("bare", "wrapped"))
     return {
         "bare_us": round(bare_s * 1e6, 1),

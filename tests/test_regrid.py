@@ -73,12 +73,17 @@ def test_a_part_done_grid_saved_with_save_partial_is_rebuilt_and_only_the_rest_r
     save_partial(workdir, prefix, "the grid's command")
     info = json.loads((tmp_path / "out" / "g_partial_settings.json").read_text())
     assert list(info["runs"]) == ["a/seed0"] and info["command"] == "the grid's command"
-    assert "7.0" not in (tmp_path / "out" / "g_partial_curves.csv").read_text()
+    curves = (tmp_path / "out" / "g_partial_curves.csv").read_text()
+    assert "a,0,train,10,0.5,3" in curves and "7.0" not in curves
     shutil.rmtree(workdir)
 
     regrid(prefix, [], workdir)
     records = Grid(workdir, "g", {"x": 1}).run({"a": run}, 2)
     assert ran == [0, 1]  # seed 0 restored; only seed 1 ran again
     assert records is not None and [r["return"] for r in records["a"]] == [0.0, 1.0]
+    assert (workdir / "a" / "seed0" / "train" / "curve.csv").read_text().endswith("10,0.5,3\n")
     with pytest.raises(SystemExit, match="no finished runs"):
         save_partial(tmp_path / "empty", prefix, "")
+    (tmp_path / "out" / "g_partial.json").write_text("{}")  # a whole grid's summary
+    with pytest.raises(SystemExit, match="published whole"):
+        save_partial(workdir, prefix, "")
