@@ -70,7 +70,8 @@ def save_partial(workdir: Path, prefix: Path, command: str) -> Path:
     if prefix.with_name(prefix.name + ".json").is_file():
         raise SystemExit(f"{prefix}.json exists: that grid was published whole; use another prefix")
     runs = json.loads(results.read_text())
-    odd = [key for key in runs if not key.rpartition("/seed")[2].isdigit()]
+    parsed = {key: key.rpartition("/seed") for key in sorted(runs)}
+    odd = [key for key, (_, _, seed) in parsed.items() if not seed.isdigit()]
     if odd:
         raise SystemExit(f"{results}: run keys {odd} are not METHOD/seedK; fix them by hand first")
     info = {
@@ -81,8 +82,7 @@ def save_partial(workdir: Path, prefix: Path, command: str) -> Path:
         "partial": f"{len(runs)} finished run(s); written by benchmarks.regrid --save-from",
     }
     rows = []
-    for key in sorted(runs):
-        method, seed = key.rsplit("/seed", 1)
+    for method, _, seed in parsed.values():
         rows += curve_rows(workdir, method, int(seed))
     out = prefix.with_name(prefix.name + "_settings.json")
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -13,7 +13,6 @@ with one env pays; `LearnedRewardVecEnvWrapper` shares one forward pass across a
 from __future__ import annotations
 
 import argparse
-import json
 import tempfile
 import time
 from pathlib import Path
@@ -27,7 +26,7 @@ import airl_wrappers.envs  # noqa: F401  (registers the package's envs)
 from airl_wrappers import LearnedRewardWrapper, RewardNet, RewardNetConfig, load_reward
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.spaces import action_dim, obs_dim
-from benchmarks.common import package_defaults
+from benchmarks.common import package_defaults, write_json
 
 
 def per_step_seconds(env: gym.Env[Any, Any], actions: list[Any]) -> float:
@@ -93,7 +92,7 @@ def main(argv: list[str] | None = None) -> int:
             )
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(results, indent=2) + "\n")
+        write_json(args.out, results)
     return 0
 
 

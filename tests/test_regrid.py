@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -14,16 +15,26 @@ from benchmarks.grid import Grid, report, summarize
 from benchmarks.regrid import regrid, save_partial
 
 
-def test_regrid_restores_finished_runs_and_curves_so_nothing_reruns(tmp_path: Path) -> None:
-    workdir, out = tmp_path / "work", tmp_path / "out"
-    ran: list[int] = []
+def recording_run(
+    workdir: Path, ran: list[int], points: list[tuple[int, float, int]]
+) -> Callable[[int], dict[str, Any]]:
+    """A grid method "a" that notes each seed it runs and writes a train curve of ``points``
+    (steps, return − seed, episodes); its record's return is the seed."""
 
     def run(seed: int) -> dict[str, Any]:
         ran.append(seed)
         curve = workdir / "a" / f"seed{seed}" / "train" / "curve.csv"
         curve.parent.mkdir(parents=True, exist_ok=True)
-        curve.write_text(CURVE_HEADER + f"10,{seed + 0.5},3\n20,{seed + 1.25},4\n")
-        return {"return": float(seed), "steps": 20}
+        curve.write_text(CURVE_HEADER + "".join(f"{t},{seed + r},{n}\n" for t, r, n in points))
+        return {"return": float(seed), "steps": points[-1][0]}
+
+    return run
+
+
+def test_regrid_restores_finished_runs_and_curves_so_nothing_reruns(tmp_path: Path) -> None:
+    workdir, out = tmp_path / "work", tmp_path / "out"
+    ran: list[int] = []
+    run = recording_run(workdir, ran, [(10, 0.5, 3), (20, 1.25, 4)])
 
     grid = Grid(workdir, "g", {"x": 1})
     records = grid.run({"a": run}, 2)
@@ -58,13 +69,7 @@ def test_a_part_done_grid_saved_with_save_partial_is_rebuilt_and_only_the_rest_r
 ) -> None:
     workdir, prefix = tmp_path / "work", tmp_path / "out" / "g_partial"
     ran: list[int] = []
-
-    def run(seed: int) -> dict[str, Any]:
-        ran.append(seed)
-        curve = workdir / "a" / f"seed{seed}" / "train" / "curve.csv"
-        curve.parent.mkdir(parents=True, exist_ok=True)
-        curve.write_text(CURVE_HEADER + f"10,{seed + 0.5},3\n")
-        return {"return": float(seed), "steps": 10}
+    run = recording_run(workdir, ran, [(10, 0.5, 3)])
 
     assert Grid(workdir, "g", {"x": 1}).run({"a": run}, 1) is not None  # seed 0 of 2 done
     unfinished = workdir / "a" / "seed1" / "train" / "curve.csv"  # a run cut off mid-way
