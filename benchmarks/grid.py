@@ -23,12 +23,17 @@ from tqdm.auto import tqdm
 from benchmarks.common import FIXED_AIRL_KWARGS, Record, package_defaults, write_json
 from benchmarks.curves import Panel, curve_rows, plot_curves, write_curves
 
+# A method that builds no AIRLCallback (a plain learner, a random policy) takes no package
+# default, as if it set every option itself.
+NO_AIRL = tuple(package_defaults())
+
 # The options each method of the imitation and transfer grids sets itself, not a default
 # (GAIL's D(s, a) has no h and always sees the action).
 METHOD_OPTIONS = {
     "airl_state_only": ("state_only", *FIXED_AIRL_KWARGS),
     "airl_state_action": ("state_only", *FIXED_AIRL_KWARGS),
     "gail": ("discriminator", "state_only", "h_hidden", *FIXED_AIRL_KWARGS),
+    **{plain: NO_AIRL for plain in ("trpo", "oracle", "random")},
 }
 
 
@@ -41,14 +46,12 @@ class Grid:
         name: str,
         settings: Mapping[str, Any],
         out_name: str | None = None,
-        without_airl: Collection[str] = (),
         method_options: Mapping[str, Collection[str]] | None = None,
     ) -> None:
         """``name`` (with the settings' hash) names the default work directory, ``out_name``
-        (default ``name``) the outputs. ``without_airl`` names the methods that build no
-        AIRLCallback (a plain learner, a random policy), whose runs take no package default;
-        ``method_options`` the options a method sets itself (``state_only`` for a state-action
-        run), which its runs do not take from the package either."""
+        (default ``name``) the outputs. ``method_options`` names the options a method sets
+        itself (``state_only`` for a state-action run; ``NO_AIRL`` for one that builds no
+        AIRLCallback), which its runs do not take from the package defaults."""
         self.settings = json.loads(json.dumps(settings, default=str))
         digest = hashlib.sha256(json.dumps(self.settings, sort_keys=True).encode()).hexdigest()
         # Other settings get another default directory, so they never share checkpoints.
@@ -66,7 +69,6 @@ class Grid:
         # (tuples become lists). An "auto" is compared as "auto", not as what it resolves to.
         taken = {k: v for k, v in package_defaults().items() if k not in self.settings}
         self.defaults = json.loads(json.dumps(taken, default=str))
-        self.without_airl = set(without_airl)
         self.method_options = {m: set(o) for m, o in (method_options or {}).items()}
         self.results: dict[str, Record] = (
             json.loads(self.path.read_text()) if self.path.is_file() else {}
@@ -148,8 +150,8 @@ class Grid:
     def record(self, key: str, record: Record) -> None:
         """Add one finished run to ``results.json``, merged with what others finished."""
         with self.locked():
-            method = key.rsplit("/", 1)[0]
-            took = {} if method in self.without_airl else {"defaults": self.taken_by(method)}
+            taken = self.taken_by(key.rsplit("/", 1)[0])
+            took = {"defaults": taken} if taken else {}  # a run that takes none records none
             self.results[key] = record | {"code": self.code} | took
             write_json(self.path, self.results)
             (self.workdir / key / "claim.pid").unlink(missing_ok=True)

@@ -222,7 +222,6 @@ def run_grid(
         name,
         settings,
         name + suffix,
-        without_airl=("trpo",),
         method_options=METHOD_OPTIONS,
     )
 

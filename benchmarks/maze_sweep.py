@@ -51,7 +51,7 @@ from benchmarks.common import (
     write_json,
 )
 from benchmarks.entropy_bonus import EntropyBonus
-from benchmarks.grid import Grid
+from benchmarks.grid import NO_AIRL, Grid
 from benchmarks.maze_metrics import reward_metrics
 from benchmarks.transfer import TASKS
 
@@ -270,7 +270,7 @@ def main(argv: list[str] | None = None) -> int:
     budgets = {"base": BASE, "steps": args.steps, "reopt_steps": args.reopt_steps}
     budgets |= {"eval_episodes": args.eval_episodes, "snapshot_every": SNAPSHOT_EVERY}
     scales = [name for name, _, _ in scale_runs()]
-    grid = Grid(args.workdir, "maze_sweep", budgets, without_airl=scales)
+    grid = Grid(args.workdir, "maze_sweep", budgets, method_options={s: NO_AIRL for s in scales})
     if not args.summary_only:
         grid.run(make_methods(args, grid.workdir), args.seeds)
     with grid.locked():

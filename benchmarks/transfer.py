@@ -303,7 +303,6 @@ def main(argv: list[str] | None = None) -> int:
         name,
         settings,
         out_name,
-        without_airl=("oracle", "random"),
         method_options=METHOD_OPTIONS,
     )
     records = grid.run(make_methods(task, grid.workdir, args), args.seeds)

@@ -48,7 +48,7 @@ from benchmarks import (
     wrapper_overhead,
 )
 from benchmarks.common import Phase, read_curve, train_phase
-from benchmarks.grid import Grid, changed_defaults
+from benchmarks.grid import NO_AIRL, Grid, changed_defaults
 from benchmarks.maze_metrics import arena, reward_metrics
 from tests.conftest import linear_pendulum_reward
 
@@ -377,7 +377,7 @@ def test_grid_names_the_package_defaults_a_skipped_run_was_made_at(
 ) -> None:
     from benchmarks.common import package_defaults
 
-    grid = Grid(tmp_path, "g", {"entropy_weight": 1.0}, without_airl=("plain",))
+    grid = Grid(tmp_path, "g", {"entropy_weight": 1.0}, method_options={"plain": NO_AIRL})
     # The defaults a run takes: not the options its settings fix; tuples as JSON lists.
     expected = {k: v for k, v in package_defaults().items() if k != "entropy_weight"}
     assert grid.defaults == json.loads(json.dumps(expected)) and "entropy_weight" not in expected
