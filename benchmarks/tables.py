@@ -3,7 +3,8 @@
     python -m benchmarks.tables              # reads docs/results/{transfer,imitation}_*.json
 
 A column whose current run sits elsewhere is read from there (``CURRENT``): the maze's from
-``maze_defaults/``, the package defaults' run.
+``maze_defaults/``, the package defaults' run, and the MuJoCo columns from the 2M-step grids of
+issue 14. ``--first`` prints the first grids instead, whose summaries sit at the top level.
 
 Each cell is "mean ± std over seeds (normalised score)"; a "—" means that summary has not been
 produced yet. The paper's cells are its Tables 1 and 2 (means over 5 runs, no std given); Table 2's
@@ -78,34 +79,61 @@ def _table(columns: list[str], ours: dict[str, dict[str, Any]], paper: dict[str,
     return "\n".join(lines)
 
 
-# Where a column's current run lives when it is not the top-level summary: the maze's is the
-# package defaults' run of session 8; ``transfer_pointmaze.json`` stays the first defaults'.
-CURRENT = {"transfer_pointmaze": "maze_defaults/transfer_pointmaze"}
+# Where a column's current run lives when it is not the top-level summary, which stays the
+# first grid's (the first defaults, 200k-600k steps): the maze's is the package defaults' run of
+# session 8; the MuJoCo imitation columns are issue 14's 2M-step grids on the sampled sets; the
+# ant's is the authors' ant at 2M re-optimisation steps (the top-level one is Ant-v5 at gear 150).
+CURRENT = {
+    "transfer_pointmaze": "maze_defaults/transfer_pointmaze",
+    "transfer_ant": "session25/transfer_ant",
+    "imitation_HalfCheetah-v5": "session17/imitation_HalfCheetah-v5",
+    "imitation_Swimmer-v5": "session22/imitation_Swimmer-v5",
+    "imitation_Ant-v5": "session25/imitation_Ant-v5",
+}
 
 
-def _load(directory: Path, name: str) -> dict[str, Any]:
-    for path in (directory / f"{CURRENT.get(name, name)}.json", directory / f"{name}.json"):
+def _load(directory: Path, name: str, current: bool) -> tuple[dict[str, Any], str]:
+    """A column's summary and the file it came from ("" when there is none yet)."""
+    names = (CURRENT.get(name, name), name) if current else (name,)
+    for stem in names:
+        path = directory / f"{stem}.json"
         if path.is_file():
-            return dict(json.loads(path.read_text()))
-    return {}
+            return dict(json.loads(path.read_text())), f"{stem}.json"
+    return {}, ""
 
 
-def render(directory: Path) -> str:
-    """Both tables as Markdown, from the summaries in ``directory``."""
-    transfer = {task: _load(directory, f"transfer_{task}") for task in PAPER_TRANSFER}
-    imitation = {env: _load(directory, f"imitation_{env}") for env in PAPER_IMITATION}
+def _sources(loaded: dict[str, tuple[dict[str, Any], str]]) -> str:
+    named = (f"{column}: `{source or 'none yet'}`" for column, (_, source) in loaded.items())
+    return "Sources: " + "; ".join(named) + "."
+
+
+def render(directory: Path, current: bool = True) -> str:
+    """Both tables as Markdown, from the summaries in ``directory``: each column's current run
+    (``CURRENT``), or with ``current=False`` the first grids' top-level summaries. A line under
+    each table names the file each column was read from."""
+    transfer = {task: _load(directory, f"transfer_{task}", current) for task in PAPER_TRANSFER}
+    imitation = {env: _load(directory, f"imitation_{env}", current) for env in PAPER_IMITATION}
     methods_1 = ["airl_state_action", "airl_state_only", "gail", "oracle", "random"]
     methods_2 = ["gail", "airl_state_action", "airl_state_only", "trpo", "expert", "random"]
-    table_1 = _table(list(PAPER_TRANSFER), transfer, PAPER_TRANSFER, methods_1, None, "oracle")
-    table_2 = _table(list(PAPER_IMITATION), imitation, PAPER_IMITATION, methods_2, "random",
+    ours_1 = {task: summary for task, (summary, _) in transfer.items()}
+    ours_2 = {env: summary for env, (summary, _) in imitation.items()}
+    table_1 = _table(list(PAPER_TRANSFER), ours_1, PAPER_TRANSFER, methods_1, None, "oracle")
+    table_2 = _table(list(PAPER_IMITATION), ours_2, PAPER_IMITATION, methods_2, "random",
                      "expert")  # fmt: skip
-    return f"### Table 1: transfer\n\n{table_1}\n\n### Table 2: imitation\n\n{table_2}\n"
+    return (
+        f"### Table 1: transfer\n\n{table_1}\n\n{_sources(transfer)}\n\n"
+        f"### Table 2: imitation\n\n{table_2}\n\n{_sources(imitation)}\n"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.tables", description=__doc__)
     parser.add_argument("--results", type=Path, default=Path("docs/results"))
-    print(render(parser.parse_args(argv).results))
+    parser.add_argument(
+        "--first", action="store_true", help="the first grids' top-level summaries, not CURRENT"
+    )
+    args = parser.parse_args(argv)
+    print(render(args.results, current=not args.first))
     return 0
 
 

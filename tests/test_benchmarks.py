@@ -487,7 +487,16 @@ def test_tables_put_our_summary_beside_the_papers_numbers(tmp_path: Path) -> Non
     assert "| GAIL, policy transfer | -30.00 ± 10.00" in tables.render(tmp_path)
     (tmp_path / "maze_defaults").mkdir()
     (tmp_path / "maze_defaults" / "transfer_pointmaze.json").write_text(json.dumps({"gail": new}))
-    assert "| GAIL, policy transfer | -27.00 ± 10.00" in tables.render(tmp_path)  # the current run
+    text = tables.render(tmp_path)
+    assert "| GAIL, policy transfer | -27.00 ± 10.00" in text  # the current run
+    # Each table names the file every column came from, or that it has none yet.
+    assert "pointmaze: `maze_defaults/transfer_pointmaze.json`; ant: `none yet`." in text
+    assert "Pendulum-v1: `imitation_Pendulum-v1.json`; Ant-v5: `none yet`" in text
+    # --first: the first grids' top-level summaries, whatever CURRENT names.
+    first = tables.render(tmp_path, current=False)
+    assert "| GAIL, policy transfer | -30.00 ± 10.00" in first
+    assert "pointmaze: `transfer_pointmaze.json`" in first
+    assert tables.main(["--results", str(tmp_path), "--first"]) == 0
 
 
 def test_train_experts_other_algo_and_sampled_demos_reproduce(tmp_path: Path) -> None:
