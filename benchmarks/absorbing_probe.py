@@ -15,8 +15,8 @@ import torch
 
 from airl_wrappers import load_reward
 from airl_wrappers.reward_file import save_reward_file
-from benchmarks.common import Phase, train_phase, true_return
 from benchmarks.expert_configs import EXPERTS
+from benchmarks.phases import Phase, train_phase, true_return
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from airl_wrappers.atomic import atomic_write_bytes
-from benchmarks.common import read_curve
+from benchmarks.phases import read_curve
 
 Panel = tuple[str, Sequence[tuple[str, str]], Mapping[str, float]]  # title, (method, phase)s
 

@@ -25,7 +25,6 @@ import torch
 from airl_wrappers.data import demos_key, demos_path, manifest
 from benchmarks.common import (
     ZOO_PPO,
-    Phase,
     Record,
     add_common_flags,
     add_reopt_round,
@@ -36,11 +35,10 @@ from benchmarks.common import (
     positive_int,
     reopt_reward,
     snapshot_kwargs,
-    train_phase,
-    true_return,
 )
 from benchmarks.entropy_bonus import EntropyBonus
 from benchmarks.grid import Grid, report, summarize
+from benchmarks.phases import Phase, train_phase, true_return
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,7 +22,8 @@ import airl_wrappers.envs  # noqa: F401  (registers our envs)
 from airl_wrappers import load_reward
 from airl_wrappers.data import demos_path
 from airl_wrappers.metrics import pearson
-from benchmarks.common import LEARNERS, load_finished, positive_int
+from benchmarks.common import LEARNERS, positive_int
+from benchmarks.phases import load_finished
 from benchmarks.snapshot_probe import States, expert_states, visited_states
 
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from benchmarks.common import load_finished
+from benchmarks.phases import load_finished
 
 
 def gait(directory: Path, env_id: str = "HalfCheetah-v5", seed: int = 0) -> dict[str, float]:

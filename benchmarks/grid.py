@@ -1,5 +1,5 @@
 """The (method, seed) grid of a benchmark: which runs are done, who runs the rest, and the
-summary, table and figure made from them. See ``benchmarks.common`` for the work directory."""
+summary, table and figure made from them. See ``benchmarks.phases`` for the work directory."""
 
 from __future__ import annotations
 

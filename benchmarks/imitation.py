@@ -56,7 +56,6 @@ from benchmarks.common import (
     FIXED_AIRL_KWARGS,
     MUJOCO_TRPO,
     POLICY_KWARGS,
-    Phase,
     Record,
     add_common_flags,
     add_sampled_demos_flag,
@@ -64,11 +63,10 @@ from benchmarks.common import (
     optional_airl_kwargs,
     positive_int,
     snapshot_kwargs,
-    train_phase,
-    true_return,
     with_n_steps,
 )
 from benchmarks.grid import METHOD_OPTIONS, Grid, report, summarize
+from benchmarks.phases import Phase, train_phase, true_return
 
 
 @dataclass

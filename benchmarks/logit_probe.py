@@ -30,7 +30,8 @@ from airl_wrappers.demonstrations import Transitions
 from airl_wrappers.metrics import auc
 from airl_wrappers.policy_log_prob import policy_log_prob
 from airl_wrappers.spaces import action_factors
-from benchmarks.common import LEARNERS, Trained, load_finished, positive_int, write_json
+from benchmarks.common import LEARNERS, positive_int, write_json
+from benchmarks.phases import Trained, load_finished
 
 
 def sampled_transitions(env_id: str, policy: Trained, steps: int, seed: int) -> Transitions:

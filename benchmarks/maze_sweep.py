@@ -41,18 +41,11 @@ import torch
 import airl_wrappers.envs  # noqa: F401  (registers the mazes)
 from airl_wrappers import snapshot_path
 from airl_wrappers.data import demos_path
-from benchmarks.common import (
-    Phase,
-    RandomPolicy,
-    Record,
-    positive_int,
-    train_phase,
-    true_return,
-    write_json,
-)
+from benchmarks.common import Record, positive_int, write_json
 from benchmarks.entropy_bonus import EntropyBonus
 from benchmarks.grid import NO_AIRL, Grid
 from benchmarks.maze_metrics import reward_metrics
+from benchmarks.phases import Phase, RandomPolicy, train_phase, true_return
 from benchmarks.transfer import TASKS
 
 TRAIN = "airl_wrappers/PointMazeTrain-v0"

@@ -26,8 +26,9 @@ import csv
 import json
 from pathlib import Path
 
-from benchmarks.common import write_curve, write_json
+from benchmarks.common import write_json
 from benchmarks.curves import curve_rows, write_curves
+from benchmarks.phases import write_curve
 
 
 def regrid(prefix: Path, added: list[tuple[str, float, str]], workdir: Path | None = None) -> Path:

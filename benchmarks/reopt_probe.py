@@ -18,8 +18,9 @@ from pathlib import Path
 
 import torch
 
-from benchmarks.common import Phase, positive_int, train_phase, true_return
+from benchmarks.common import positive_int
 from benchmarks.imitation import ENVS
+from benchmarks.phases import Phase, train_phase, true_return
 from benchmarks.transfer import TASKS
 
 

@@ -32,7 +32,8 @@ import airl_wrappers.envs  # noqa: F401  (registers our envs)
 from airl_wrappers import load_demonstrations, load_reward
 from airl_wrappers.data import demos_path
 from airl_wrappers.metrics import pearson
-from benchmarks.common import LEARNERS, RandomPolicy, load_finished, positive_int
+from benchmarks.common import LEARNERS, positive_int
+from benchmarks.phases import RandomPolicy, load_finished
 
 FIELDS = ("round", "pearson_pooled", "pearson_random", "gap", "g_expert", "g_random", "g_std")
 

@@ -35,7 +35,6 @@ import torch
 from airl_wrappers import load_demonstrations
 from airl_wrappers.data import demos_path, manifest
 from benchmarks.common import (
-    Phase,
     Record,
     add_common_flags,
     add_reopt_round,
@@ -46,11 +45,10 @@ from benchmarks.common import (
     positive_int,
     reopt_reward,
     snapshot_kwargs,
-    train_phase,
-    true_return,
 )
 from benchmarks.expert_configs import EXPERTS
 from benchmarks.grid import Grid, report, summarize
+from benchmarks.phases import Phase, train_phase, true_return
 
 METHODS: dict[str, dict[str, Any]] = {"absorbing": {}, "no_absorbing": {"absorbing": False}}
 

@@ -60,8 +60,6 @@ from benchmarks.common import (
     FIXED_AIRL_KWARGS,
     MUJOCO_TRPO,
     POLICY_KWARGS,
-    Phase,
-    RandomPolicy,
     Record,
     add_common_flags,
     add_sampled_demos_flag,
@@ -69,14 +67,13 @@ from benchmarks.common import (
     optional_airl_kwargs,
     positive_int,
     snapshot_kwargs,
-    train_phase,
-    true_return,
     with_n_steps,
 )
 from benchmarks.curves import Panel
 from benchmarks.grid import METHOD_OPTIONS, Grid, report, summarize
 from benchmarks.maze_figure import plot_maze_reward
 from benchmarks.maze_metrics import reward_metrics
+from benchmarks.phases import Phase, RandomPolicy, train_phase, true_return
 
 
 @dataclass

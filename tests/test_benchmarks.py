@@ -47,9 +47,9 @@ from benchmarks import (
     transfer,
     wrapper_overhead,
 )
-from benchmarks.common import Phase, read_curve, train_phase
 from benchmarks.grid import NO_AIRL, Grid, changed_defaults
 from benchmarks.maze_metrics import arena, reward_metrics
+from benchmarks.phases import Phase, read_curve, train_phase
 from tests.conftest import linear_pendulum_reward
 
 SUMMARY_KEYS = {"mean", "std", "normalized", "seeds", "steps"}

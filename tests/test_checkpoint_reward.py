@@ -10,7 +10,7 @@ import pytest
 from airl_wrappers import load_reward
 from airl_wrappers.data import demos_path
 from benchmarks.checkpoint_reward import main
-from benchmarks.common import Phase, train_phase
+from benchmarks.phases import Phase, train_phase
 
 
 def test_checkpoint_gives_the_reward_the_run_saved(tmp_path: Path) -> None:

@@ -14,7 +14,7 @@ from sb3_contrib import TRPO
 
 from airl_wrappers import Demonstrations, Episode
 from benchmarks import logit_probe
-from benchmarks.common import load_finished
+from benchmarks.phases import load_finished
 from tests.conftest import linear_pendulum_reward
 
 

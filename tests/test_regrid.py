@@ -10,8 +10,8 @@ from typing import Any
 
 import pytest
 
-from benchmarks.common import CURVE_HEADER
 from benchmarks.grid import Grid, report, summarize
+from benchmarks.phases import CURVE_HEADER
 from benchmarks.regrid import regrid, save_partial
 
 
