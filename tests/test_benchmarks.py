@@ -1050,4 +1050,5 @@ def test_wrapper_overhead_times_bare_and_wrapped_steps_and_writes_them(tmp_path:
                                   "--out", str(out)]) == 0  # fmt: skip
     row = json.loads(out.read_text())["Pendulum-v1"]
     assert row["bare_us"] > 0 and row["wrapped_us"] > 0
-    assert row["ratio"] == pytest.approx(row["bare_us"] / row["wrapped_us"], rel=0.02)
+    # The ratio is written to 3 decimals: on a busy host a 20-step run can give about 0.01.
+    assert row["ratio"] == pytest.approx(row["bare_us"] / row["wrapped_us"], rel=0.02, abs=1e-3)
