@@ -1,14 +1,15 @@
 """Tables 1 and 2 of the AIRL paper in Markdown: our summaries beside the paper's numbers.
 
-    python -m benchmarks.tables              # reads docs/results/{transfer,imitation}_*.json
+    python -m benchmarks.tables              # each column's current summary under docs/results
 
 A column whose current run sits elsewhere is read from there (``CURRENT``): the maze's from
 ``maze_defaults/``, the package defaults' run, and the MuJoCo columns from the 2M-step grids of
 issue 14. ``--first`` prints the first grids instead, whose summaries sit at the top level.
 
-Each cell is "mean ± std over seeds (normalised score)"; a "—" means that summary has not been
-produced yet. The paper's cells are its Tables 1 and 2 (means over 5 runs, no std given); Table 2's
-normalised score is computed from its own expert and random rows, Table 1 gives no random return.
+Each cell is "mean ± std over seeds (normalised score)"; a "—" means that the column's summary
+has no such row (not produced yet, or that method not run in its grid). The paper's cells are
+its Tables 1 and 2 (means over 5 runs, no std given); Table 2's normalised score is computed from
+its own expert and random rows, Table 1 gives no random return.
 """
 
 from __future__ import annotations
@@ -93,17 +94,18 @@ CURRENT = {
 
 
 def _load(directory: Path, name: str, current: bool) -> tuple[dict[str, Any], str]:
-    """A column's summary and the file it came from ("" when there is none yet)."""
-    names = (CURRENT.get(name, name), name) if current else (name,)
-    for stem in names:
-        path = directory / f"{stem}.json"
-        if path.is_file():
-            return dict(json.loads(path.read_text())), f"{stem}.json"
+    """A column's summary and where it came from ("" when there is none yet)."""
+    stem = CURRENT.get(name, name) if current else name
+    if (directory / f"{stem}.json").is_file():
+        return dict(json.loads((directory / f"{stem}.json").read_text())), f"`{stem}.json`"
+    if stem != name and (directory / f"{name}.json").is_file():  # the current grid is not done
+        source = f"`{name}.json` (the first grid; `{stem}.json` not written yet)"
+        return dict(json.loads((directory / f"{name}.json").read_text())), source
     return {}, ""
 
 
 def _sources(loaded: dict[str, tuple[dict[str, Any], str]]) -> str:
-    named = (f"{column}: `{source or 'none yet'}`" for column, (_, source) in loaded.items())
+    named = (f"{column}: {source or 'none yet'}" for column, (_, source) in loaded.items())
     return "Sources: " + "; ".join(named) + "."
 
 

@@ -484,14 +484,16 @@ def test_tables_put_our_summary_beside_the_papers_numbers(tmp_path: Path) -> Non
     assert table_2[3] == "—" and table_1[1:3] == ["—", "-29.90"]  # no Ant, no maze summary
     old, new = (dict(row, mean=mean) for mean in (-30.0, -27.0))
     (tmp_path / "transfer_pointmaze.json").write_text(json.dumps({"gail": old}))
-    assert "| GAIL, policy transfer | -30.00 ± 10.00" in tables.render(tmp_path)
+    text = tables.render(tmp_path)
+    assert "| GAIL, policy transfer | -30.00 ± 10.00" in text  # the first grid, said so
+    assert "(the first grid; `maze_defaults/transfer_pointmaze.json` not written yet)" in text
     (tmp_path / "maze_defaults").mkdir()
     (tmp_path / "maze_defaults" / "transfer_pointmaze.json").write_text(json.dumps({"gail": new}))
     text = tables.render(tmp_path)
     assert "| GAIL, policy transfer | -27.00 ± 10.00" in text  # the current run
     # Each table names the file every column came from, or that it has none yet.
-    assert "pointmaze: `maze_defaults/transfer_pointmaze.json`; ant: `none yet`." in text
-    assert "Pendulum-v1: `imitation_Pendulum-v1.json`; Ant-v5: `none yet`" in text
+    assert "pointmaze: `maze_defaults/transfer_pointmaze.json`; ant: none yet." in text
+    assert "Pendulum-v1: `imitation_Pendulum-v1.json`; Ant-v5: none yet" in text
     # --first: the first grids' top-level summaries, whatever CURRENT names.
     first = tables.render(tmp_path, current=False)
     assert "| GAIL, policy transfer | -30.00 ± 10.00" in first
