@@ -217,6 +217,21 @@ def summarize(records: Mapping[str, list[Record]], low: float, high: float) -> d
     return summary
 
 
+def outputs_info(
+    command: str, settings: Mapping[str, Any], workdir: Path, runs: Mapping[str, Record]
+) -> dict[str, Any]:
+    """What a grid's ``<name>_settings.json`` records: the command, settings, work directory,
+    finished runs and package versions (what `benchmarks.regrid` reads back)."""
+    packages = ("airl-wrappers", "stable-baselines3", "sb3-contrib", "gymnasium", "torch")
+    return {
+        "command": command,
+        "settings": dict(settings),
+        "workdir": str(workdir),
+        "runs": dict(sorted(runs.items())),
+        "versions": {p: version(p) for p in packages} | {"python": platform.python_version()},
+    }
+
+
 def report(
     grid: Grid,
     summary: dict[str, Record],
@@ -231,11 +246,8 @@ def report(
     Curves are read from ``workdir/<method>/seed<k>`` for k in first_seed..first_seed+seeds-1.
     """
     write_json(out / f"{grid.name}.json", summary)
-    packages = ("airl-wrappers", "stable-baselines3", "sb3-contrib", "gymnasium", "torch")
-    info = {"command": command, "settings": grid.settings, "workdir": str(grid.workdir)}
+    info = outputs_info(command, grid.settings, grid.workdir, grid.results)
     info["code"] = grid.code  # each run's own is in "runs"
-    info["runs"] = dict(sorted(grid.results.items()))
-    info["versions"] = {p: version(p) for p in packages} | {"python": platform.python_version()}
     write_json(out / f"{grid.name}_settings.json", info)
     rows = []
     for method in summary:

@@ -28,6 +28,7 @@ from pathlib import Path
 
 from benchmarks.common import write_json
 from benchmarks.curves import curve_rows, write_curves
+from benchmarks.grid import outputs_info
 from benchmarks.phases import write_curve
 
 
@@ -75,13 +76,8 @@ def save_partial(workdir: Path, prefix: Path, command: str) -> Path:
     odd = [key for key, (_, _, seed) in parsed.items() if not seed.isdigit()]
     if odd:
         raise SystemExit(f"{results}: run keys {odd} are not METHOD/seedK; fix them by hand first")
-    info = {
-        "command": command,
-        "settings": json.loads(settings.read_text()),
-        "workdir": str(workdir),
-        "runs": dict(sorted(runs.items())),
-        "partial": f"{len(runs)} finished run(s); written by benchmarks.regrid --save-from",
-    }
+    info = outputs_info(command, json.loads(settings.read_text()), workdir, runs)
+    info["partial"] = f"{len(runs)} finished run(s); written by benchmarks.regrid --save-from"
     rows = []
     for method, _, seed in parsed.values():
         rows += curve_rows(workdir, method, int(seed))
