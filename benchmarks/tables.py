@@ -96,11 +96,11 @@ CURRENT = {
 def _load(directory: Path, name: str, current: bool) -> tuple[dict[str, Any], str]:
     """A column's summary and where it came from ("" when there is none yet)."""
     stem = CURRENT.get(name, name) if current else name
-    if (directory / f"{stem}.json").is_file():
-        return dict(json.loads((directory / f"{stem}.json").read_text())), f"`{stem}.json`"
-    if stem != name and (directory / f"{name}.json").is_file():  # the current grid is not done
-        source = f"`{name}.json` (the first grid; `{stem}.json` not written yet)"
-        return dict(json.loads((directory / f"{name}.json").read_text())), source
+    for candidate in dict.fromkeys((stem, name)):  # the first grid while the current is not done
+        path = directory / f"{candidate}.json"
+        if path.is_file():
+            late = "" if candidate == stem else f" (the first grid; `{stem}.json` not written yet)"
+            return dict(json.loads(path.read_text())), f"`{candidate}.json`{late}"
     return {}, ""
 
 
