@@ -147,6 +147,13 @@ class Grid:
         own = self.method_options.get(method, set())
         return {k: v for k, v in self.defaults.items() if k not in own}
 
+    def adopt(self, runs: Mapping[str, Record]) -> None:
+        """Take finished runs from elsewhere (see ``benchmarks.regrid.adopt``); a run this
+        grid has finished itself is kept."""
+        with self.locked():
+            self.results = {**runs, **self.results}
+            write_json(self.path, self.results)
+
     def record(self, key: str, record: Record) -> None:
         """Add one finished run to ``results.json``, merged with what others finished."""
         with self.locked():

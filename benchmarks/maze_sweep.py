@@ -46,7 +46,7 @@ from benchmarks.entropy_bonus import EntropyBonus
 from benchmarks.grid import NO_AIRL, Grid
 from benchmarks.maze_metrics import reward_metrics
 from benchmarks.phases import Phase, RandomPolicy, train_phase, true_return
-from benchmarks.transfer import TASKS
+from benchmarks.transfer_tasks import TASKS
 
 TRAIN = "airl_wrappers/PointMazeTrain-v0"
 # Short name (the maze's variant) -> env id.

@@ -24,43 +24,79 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+from collections.abc import Collection, Sequence
 from pathlib import Path
+from typing import Any
 
 from benchmarks.common import write_json
 from benchmarks.curves import curve_rows, write_curves
-from benchmarks.grid import outputs_info
+from benchmarks.grid import Grid, outputs_info
 from benchmarks.phases import write_curve
+
+CurvePoint = tuple[int, float, int]  # steps, mean return, episodes
+
+
+def read_outputs(prefix: Path) -> tuple[dict[str, Any], dict[Path, list[CurvePoint]]]:
+    """``prefix``'s settings file (settings, work directory, finished runs) and its training
+    curves, each keyed by its path under a work directory (``method/seedK/phase``)."""
+    settings_file = prefix.with_name(prefix.name + "_settings.json")
+    if not settings_file.is_file():
+        raise SystemExit(f"{settings_file} not found: pass the outputs' prefix, without _settings")
+    curves_file = prefix.with_name(prefix.name + "_curves.csv")
+    if not curves_file.is_file():
+        raise SystemExit(f"{curves_file} not found: the outputs are incomplete")
+    curves: dict[Path, list[CurvePoint]] = {}
+    with open(curves_file, newline="") as f:
+        for row in csv.DictReader(f):
+            path = Path(row["method"]) / f"seed{row['seed']}" / row["phase"]
+            point = (int(row["steps"]), float(row["return"]), int(row["episodes"]))
+            curves.setdefault(path, []).append(point)
+    return json.loads(settings_file.read_text()), curves
+
+
+def write_curves_under(workdir: Path, curves: dict[Path, list[CurvePoint]]) -> None:
+    for path, rows in curves.items():
+        (workdir / path).mkdir(parents=True, exist_ok=True)
+        write_curve(workdir / path / "curve.csv", rows)
 
 
 def regrid(prefix: Path, added: list[tuple[str, float, str]], workdir: Path | None = None) -> Path:
     """Write the work directory of ``prefix``'s outputs; returns it."""
-    settings_file = prefix.with_name(prefix.name + "_settings.json")
-    if not settings_file.is_file():
-        raise SystemExit(f"{settings_file} not found: pass the outputs' prefix, without _settings")
-    info = json.loads(settings_file.read_text())
+    info, curves = read_outputs(prefix)
     workdir = workdir or Path(info["workdir"])
     if (workdir / "results.json").is_file():
         raise SystemExit(f"{workdir} already holds results: nothing to restore")
     runs = dict(info["runs"])
     for key, ret, note in added:
         if key in runs:
-            raise SystemExit(f"--add {key}: that run is already in {settings_file}")
+            raise SystemExit(f"--add {key}: that run is already in {prefix}_settings.json")
         steps = next(iter(runs.values()))["steps"] if runs else 0
         runs[key] = {"return": ret, "steps": steps, "code": "unrecorded", "restored_from": note}
-    curves: dict[Path, list[tuple[int, float, int]]] = {}
-    curves_file = prefix.with_name(prefix.name + "_curves.csv")
-    with open(curves_file, newline="") as f:
-        for row in csv.DictReader(f):
-            path = workdir / row["method"] / f"seed{row['seed']}" / row["phase"] / "curve.csv"
-            point = (int(row["steps"]), float(row["return"]), int(row["episodes"]))
-            curves.setdefault(path, []).append(point)
     write_json(workdir / "settings.json", info["settings"])
-    for path, rows in curves.items():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        write_curve(path, rows)
+    write_curves_under(workdir, curves)
     write_json(workdir / "results.json", runs)
     print(f"{workdir}: {len(runs)} finished run(s), {len(curves)} curve(s) restored")
     return workdir
+
+
+def adopt(grid: Grid, prefix: Path, keys: Sequence[str], unread: Collection[str]) -> None:
+    """Give ``grid`` the finished runs ``keys`` of another grid's outputs, records and curves,
+    instead of running them again. Only where the two grids' settings differ in nothing but
+    ``unread``, settings those runs never read: then they would repeat exactly."""
+    info, curves = read_outputs(prefix)
+    theirs, ours = info["settings"], grid.settings
+    differ = sorted(k for k in {*theirs, *ours} - set(unread) if theirs.get(k) != ours.get(k))
+    if differ:
+        raise SystemExit(
+            f"{prefix}: its settings differ from this grid's in {differ}, which {list(keys)} "
+            "read; run them here instead"
+        )
+    missing = [key for key in keys if key not in info["runs"]]
+    if missing:
+        raise SystemExit(f"{prefix} has no finished {missing}; run them here instead")
+    new = [key for key in keys if key not in grid.results]  # a rerun adopts nothing twice
+    write_curves_under(grid.workdir, {p: c for p, c in curves.items() if str(p.parent) in new})
+    grid.adopt({key: info["runs"][key] | {"adopted_from": str(prefix)} for key in new})
 
 
 def save_partial(workdir: Path, prefix: Path, command: str) -> Path:

@@ -21,7 +21,7 @@ import torch
 from benchmarks.common import positive_int
 from benchmarks.imitation import ENVS
 from benchmarks.phases import Phase, train_phase, true_return
-from benchmarks.transfer import TASKS
+from benchmarks.transfer_tasks import TASKS
 
 
 def main(argv: list[str] | None = None) -> int:

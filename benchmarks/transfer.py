@@ -13,7 +13,8 @@ actions, ``--eval-episodes`` episodes):
 - ``airl_state_only`` / ``airl_state_action``: TRPO + AIRLCallback on the training env with the
   shipped demonstrations; save the reward; a fresh TRPO on LearnedRewardWrapper(test env).
 - ``gail``: TRPO + AIRLCallback(discriminator="gail") on the training env; that policy is run
-  on the test env as it is (GAIL learns no reward to transfer).
+  on the test env as it is (GAIL learns no reward to transfer). ``--gail-steps`` gives it a
+  budget of its own, where ``--steps`` is an early AIRL reward snapshot's (the ant's 40k).
 - ``oracle``: TRPO on the test env's true reward, with the re-optimisation budget.
 - ``random``: uniform random actions on the test env.
 
@@ -37,7 +38,9 @@ on a third maze instead (``PointMazeValidation-v0``), for choosing settings such
 ``--disc-weight-decay`` without the test maze. Runs checkpoint under
 ``--workdir``; rerunning the same command skips finished (method, seed) pairs and resumes the
 others from their last checkpoint. Started once per core, the copies share the grid out (each
-takes a pair no live copy holds); the last one to finish writes the summary.
+takes a pair no live copy holds); the last one to finish writes the summary. ``--scale-from
+OUT/transfer_<task>`` takes the oracle's and random's finished runs from another grid whose
+settings differ in ``--gail-steps`` alone, so a GAIL row of its own reruns neither.
 """
 
 from __future__ import annotations
@@ -46,7 +49,7 @@ import argparse
 import json
 import sys
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
 
@@ -58,8 +61,6 @@ import airl_wrappers.envs  # noqa: F401  (registers the maze and ant envs)
 from airl_wrappers.data import demos_key, demos_path
 from benchmarks.common import (
     FIXED_AIRL_KWARGS,
-    MUJOCO_TRPO,
-    POLICY_KWARGS,
     Record,
     add_common_flags,
     add_sampled_demos_flag,
@@ -74,70 +75,15 @@ from benchmarks.grid import METHOD_OPTIONS, Grid, report, summarize
 from benchmarks.maze_figure import plot_maze_reward
 from benchmarks.maze_metrics import reward_metrics
 from benchmarks.phases import Phase, RandomPolicy, train_phase, true_return
+from benchmarks.regrid import adopt
+from benchmarks.transfer_tasks import TASKS, Task
 
-
-@dataclass
-class Task:
-    """Train/test env pair and its defaults (App. D where the paper gives them)."""
-
-    train_id: str
-    test_id: str
-    steps: int  # AIRL / GAIL budget on the training env
-    transfer_steps: int  # re-optimisation and oracle budget on the test env
-    n_envs: int
-    trpo: dict[str, Any]
-    entropy_weight: float  # App. D: 1.0 point mass, 0.1 ant
-    normalize: bool  # VecNormalize observations for the policies
-    policy_reward: str = "f"  # Alg. 1's f − α log π; see --policy-reward
-    g_hidden: tuple[int, ...] = ()  # App. D: linear g
-
-
-TASKS: dict[str, Task] = {
-    # 4 × 512 steps per update and 300k steps: what trained the shipped maze expert
-    # (benchmarks/train_experts.py) to −4.1. 1.8M steps a seed: about 2 h for 5 seeds on
-    # 2 cores shared with other training (~1400 steps/s).
-    "pointmaze": Task(
-        "airl_wrappers/PointMazeTrain-v0",
-        "airl_wrappers/PointMazeTest-v0",
-        steps=300_000,
-        transfer_steps=300_000,
-        n_envs=4,
-        trpo={"n_steps": 512, "gamma": 0.99, "policy_kwargs": POLICY_KWARGS},
-        entropy_weight=1.0,
-        normalize=False,
-        # The maze observes (x, y) only: a linear g is a tilted plane with no maximum at the goal
-        # (docs/results.md shows the one it learns), so g gets the 32x32 MLP that h has.
-        g_hidden=(32, 32),
-    ),
-    # App. D's TRPO batch of 10000 steps; 1M steps per phase is 100 updates. 6M steps a seed:
-    # about 8 h for 5 seeds at ~1000 steps/s (--steps/--transfer-steps shorten it).
-    "ant": Task(
-        "airl_wrappers/Ant-v0",
-        "airl_wrappers/DisabledAnt-v0",
-        steps=1_000_000,
-        transfer_steps=1_000_000,
-        n_envs=1,
-        trpo=MUJOCO_TRPO,
-        entropy_weight=0.1,
-        normalize=True,
-    ),
-}
-# The maze with the validation barrier as the test env: settings are chosen on this one, so
-# that the test maze scores only the final choice (never tune on the test environment).
-TASKS["pointmaze-validation"] = replace(
-    TASKS["pointmaze"], test_id="airl_wrappers/PointMazeValidation-v0"
-)
-# The same for the ant: a third body (one +y leg crippled, docs/envs.md) for choosing settings,
-# such as the reward snapshot to transfer, without the disabled ant's score.
-TASKS["ant-validation"] = replace(TASKS["ant"], test_id="airl_wrappers/ValidationAnt-v0")
-# The ant pair that "ant" ran on before it became the authors' ant (docs/envs.md): the shipped
-# demonstrations and docs/results.md's disabled-ant rows (transfer_ant.*) are of this pair.
-TASKS["ant-gymnasium"] = replace(
-    TASKS["ant"],
-    train_id="airl_wrappers/AntGymnasium-v0",
-    test_id="airl_wrappers/DisabledAntGymnasium-v0",
-)
 METHODS = ("airl_state_only", "airl_state_action", "gail", "oracle", "random")
+
+
+# The settings that the oracle and random runs never read, so --scale-from may share them
+# between grids that differ in these alone.
+SCALE_UNREAD = frozenset({"gail_steps"})
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -163,6 +109,21 @@ def build_parser() -> argparse.ArgumentParser:
         choices=METHODS,
         default=list(METHODS),
         help="oracle and random always run: they are the ends of the normalised scale",
+    )
+    parser.add_argument(
+        "--gail-steps",
+        type=positive_int,
+        help="GAIL's own budget on the train env (default --steps): its policy is what transfers, "
+        "so it needs the steps that teach it to imitate, where --steps may be an AIRL reward "
+        "snapshot's",
+    )
+    parser.add_argument(
+        "--scale-from",
+        type=Path,
+        metavar="PREFIX",
+        help="take the oracle's and random's finished runs from another transfer grid's outputs "
+        "(OUT/transfer_<task>, as it wrote them) instead of running them again; its settings "
+        "must differ from these in nothing they read (only --gail-steps may differ)",
     )
     demos = parser.add_mutually_exclusive_group()
     demos.add_argument(
@@ -191,7 +152,9 @@ def settings_of(args: argparse.Namespace) -> tuple[Task, dict[str, Any]]:
     if args.algo == "ppo":
         task.trpo = ppo_kwargs(task.trpo)
     settings = asdict(task) | {"task": args.task, "eval_episodes": args.eval_episodes}
-    if args.algo != "trpo":  # only when given, like --demos
+    if args.gail_steps is not None:  # only when given, like --demos
+        settings["gail_steps"] = args.gail_steps
+    if args.algo != "trpo":
         settings["algo"] = args.algo
     # Only when given, so that the grids run without them keep their hash.
     if args.demos is not None:
@@ -223,7 +186,7 @@ def make_methods(
     common |= {"checkpoints": args.checkpoints, "progress": not args.no_progress}
     episodes = args.eval_episodes
 
-    def irl(method: str, seed: int, **airl: Any) -> Any:
+    def irl(method: str, seed: int, steps: int | None = None, **airl: Any) -> Any:
         run = workdir / method / f"seed{seed}"
         demos = args.demos or demos_path(task.train_id, args.sampled_demos)
         airl |= {"demonstrations": str(demos), "seed": seed}
@@ -232,7 +195,8 @@ def make_methods(
         reward_out = None if airl.get("discriminator") == "gail" else run / "reward.airl"
         if reward_out is not None:
             airl |= snapshot_kwargs(args, reward_out)
-        phase = Phase(task.train_id, task.steps, airl=airl, reward_out=reward_out, **common)
+        steps = steps or task.steps
+        phase = Phase(task.train_id, steps, airl=airl, reward_out=reward_out, **common)
         policy = train_phase(run / "irl", phase, seed)
         train_mean, _ = true_return(policy, task.train_id, episodes, seed)
         return policy, run, train_mean
@@ -257,9 +221,10 @@ def make_methods(
         return run_method
 
     def gail(seed: int) -> Record:
-        policy, _, train_mean = irl("gail", seed, discriminator="gail")
+        steps = args.gail_steps or task.steps
+        policy, _, train_mean = irl("gail", seed, steps, discriminator="gail")
         mean, std = true_return(policy, task.test_id, episodes, seed)
-        return {"return": mean, "return_std": std, "train_return": train_mean, "steps": task.steps}
+        return {"return": mean, "return_std": std, "train_return": train_mean, "steps": steps}
 
     def oracle(seed: int) -> Record:
         phase = Phase(task.test_id, task.transfer_steps, **common)
@@ -302,6 +267,9 @@ def main(argv: list[str] | None = None) -> int:
         out_name,
         method_options=METHOD_OPTIONS,
     )
+    if args.scale_from is not None:
+        scale = [f"{m}/seed{k}" for m in ("oracle", "random") for k in range(args.seeds)]
+        adopt(grid, args.scale_from, scale, unread=SCALE_UNREAD)
     records = grid.run(make_methods(task, grid.workdir, args), args.seeds)
     if records is None:  # other processes are still running part of the grid
         return 0

@@ -12,7 +12,7 @@ import pytest
 
 from benchmarks.grid import Grid, report, summarize
 from benchmarks.phases import CURVE_HEADER
-from benchmarks.regrid import regrid, save_partial
+from benchmarks.regrid import adopt, regrid, save_partial
 
 
 def recording_run(
@@ -92,3 +92,41 @@ def test_a_part_done_grid_saved_with_save_partial_is_rebuilt_and_only_the_rest_r
     (tmp_path / "out" / "g_partial.json").write_text("{}")  # a whole grid's summary
     with pytest.raises(SystemExit, match="published whole"):
         save_partial(workdir, prefix, "")
+
+
+def test_adopt_takes_another_grids_finished_runs_only_where_the_settings_they_read_agree(
+    tmp_path: Path,
+) -> None:
+    out, ran = tmp_path / "out", list[int]()
+    first = Grid(tmp_path / "one", "g", {"x": 1})
+    records = first.run({"a": recording_run(first.workdir, ran, [(10, 0.5, 3)])}, 2)
+    assert records is not None
+    report(first, summarize(records, 0.0, 1.0), out, "cmd", [("t", [("a", "train")], {})], 2)
+
+    # "y" is a setting method "a" never reads: its runs are taken, not rerun.
+    second = Grid(tmp_path / "two", "g", {"x": 1, "y": 2})
+    adopt(second, out / "g", ["a/seed0", "a/seed1"], unread={"y"})
+    again: list[int] = []
+    records = second.run({"a": recording_run(second.workdir, again, [(10, 0.5, 3)])}, 2)
+    assert again == [] and records is not None
+    assert [r["return"] for r in records["a"]] == [0.0, 1.0]
+    assert records["a"][1]["adopted_from"] == str(out / "g")
+    assert (second.workdir / "a/seed1/train/curve.csv").read_text().endswith("10,1.5,3\n")
+    # A run the grid has finished itself is kept, and its curve is not overwritten.
+    own = Grid(tmp_path / "own", "g", {"x": 1, "y": 2})
+    (own.workdir / "a/seed0/train").mkdir(parents=True)
+    (own.workdir / "a/seed0/train/curve.csv").write_text(CURVE_HEADER + "10,7.0,3\n")
+    own.record("a/seed0", {"return": 7.0, "steps": 10})
+    adopt(own, out / "g", ["a/seed0", "a/seed1"], unread={"y"})
+    assert [own.results[f"a/seed{k}"]["return"] for k in (0, 1)] == [7.0, 1.0]
+    assert (own.workdir / "a/seed0/train/curve.csv").read_text().endswith("10,7.0,3\n")
+
+    with pytest.raises(SystemExit, match=r"differ from this grid's in \['y'\]"):
+        adopt(Grid(tmp_path / "three", "g", {"x": 1, "y": 2}), out / "g", ["a/seed0"], unread=[])
+    with pytest.raises(SystemExit, match=r"differ from this grid's in \['x'\]"):
+        adopt(Grid(tmp_path / "four", "g", {"x": 2}), out / "g", ["a/seed0"], unread={"y"})
+    with pytest.raises(SystemExit, match=r"no finished \['a/seed2'\]"):
+        adopt(Grid(tmp_path / "five", "g", {"x": 1}), out / "g", ["a/seed2"], unread=[])
+    (out / "g_curves.csv").unlink()
+    with pytest.raises(SystemExit, match="incomplete"):
+        adopt(Grid(tmp_path / "six", "g", {"x": 1}), out / "g", ["a/seed0"], unread=[])

@@ -1,0 +1,74 @@
+"""benchmarks.transfer's GAIL budget and shared scale: flags that let a GAIL row of its own run
+beside a finished grid without rerunning that grid's oracle and random."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from benchmarks import transfer
+from benchmarks.phases import Phase
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_gail_steps_set_only_gails_phase_and_enter_the_settings_only_when_given(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    phases: list[Phase] = []
+
+    def capture(workdir: Path, phase: Phase, seed: int) -> Any:
+        phases.append(phase)
+        raise _Stop
+
+    monkeypatch.setattr(transfer, "train_phase", capture)
+    argv = ["--task", "ant", "--steps", "40000"]
+    args = transfer.build_parser().parse_args([*argv, "--gail-steps", "2000000"])
+    task, settings = transfer.settings_of(args)
+    _, plain = transfer.settings_of(transfer.build_parser().parse_args(argv))
+    assert settings == plain | {"gail_steps": 2_000_000}  # without it, the old grids' hash
+    methods = transfer.make_methods(task, tmp_path, args)
+    for method in ("gail", "airl_state_only"):
+        with pytest.raises(_Stop):
+            methods[method](0)
+    assert [p.steps for p in phases] == [2_000_000, 40_000]
+    assert phases[0].airl is not None and phases[0].airl["discriminator"] == "gail"
+
+
+@pytest.mark.slow
+def test_scale_from_takes_the_oracle_and_random_and_refuses_a_grid_they_would_differ_in(
+    tmp_path: Path, capsys: Any
+) -> None:
+    common = ["--task", "pointmaze", "--seeds", "1", "--eval-episodes", "2", "--no-progress"]
+    common += ["--steps", "2048", "--transfer-steps", "2048"]
+    first = tmp_path / "first"
+    argv = [*common, "--methods", "oracle", "--out", str(first), "--workdir", str(tmp_path / "w1")]
+    assert transfer.main(argv) == 0
+    scale = json.loads((first / "transfer_pointmaze.json").read_text())
+
+    second = tmp_path / "second"
+    argv = [*common, "--methods", "gail", "--gail-steps", "4096", "--out", str(second)]
+    argv += ["--workdir", str(tmp_path / "w2"), "--scale-from", str(first / "transfer_pointmaze")]
+    capsys.readouterr()
+    assert transfer.main(argv) == 0
+    log = capsys.readouterr()
+    assert "skipping oracle/seed0: finished" in log.out + log.err  # taken, not rerun
+    summary = json.loads((second / "transfer_pointmaze.json").read_text())
+    for method in ("oracle", "random"):
+        assert summary[method]["per_seed"] == scale[method]["per_seed"]
+    assert summary["gail"]["steps"] == 4096
+    low, high = scale["random"]["mean"], scale["oracle"]["mean"]
+    expected = (summary["gail"]["mean"] - low) / (high - low)
+    assert summary["gail"]["normalized"] == pytest.approx(expected)
+    runs = json.loads((second / "transfer_pointmaze_settings.json").read_text())["runs"]
+    assert runs["oracle/seed0"]["adopted_from"] == str(first / "transfer_pointmaze")
+    assert "oracle,0,rl," in (second / "transfer_pointmaze_curves.csv").read_text()
+
+    other = [*common[:-1], "4096", "--methods", "gail", "--workdir", str(tmp_path / "w3")]
+    with pytest.raises(SystemExit, match="transfer_steps"):  # the oracle reads that one
+        transfer.main([*other, "--scale-from", str(first / "transfer_pointmaze")])
