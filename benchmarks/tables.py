@@ -4,7 +4,8 @@
 
 A column whose current run sits elsewhere is read from there (``CURRENT``): the maze's from
 ``maze_defaults/``, the package defaults' run, and the MuJoCo columns from the 2M-step grids of
-issue 14. ``--first`` prints the first grids instead, whose summaries sit at the top level.
+issue 14. A row run in a grid of its own on the column's scale is read from that (``ROWS_FROM``).
+``--first`` prints the first grids instead, whose summaries sit at the top level.
 
 Each cell is "mean ± std over seeds (normalised score)"; a "—" means that the column's summary
 has no such row (not produced yet, or that method not run in its grid). The paper's cells are
@@ -92,16 +93,31 @@ CURRENT = {
     "imitation_Ant-v5": "session25/imitation_Ant-v5",
 }
 
+# Rows a current column takes from a grid of their own, on the same scale (that grid took the
+# column's oracle and random runs with --scale-from). The ant's GAIL policy gets 2M steps of its
+# own (session 29), where the column's grid trains for 40k steps, an AIRL reward snapshot's.
+ROWS_FROM = {"transfer_ant": {"gail": "session29/transfer_ant"}}
+
 
 def _load(directory: Path, name: str, current: bool) -> tuple[dict[str, Any], str]:
     """A column's summary and where it came from ("" when there is none yet)."""
     stem = CURRENT.get(name, name) if current else name
+    summary, source = {}, ""
     for candidate in dict.fromkeys((stem, name)):  # the first grid while the current is not done
         path = directory / f"{candidate}.json"
         if path.is_file():
             late = "" if candidate == stem else f" (the first grid; `{stem}.json` not written yet)"
-            return dict(json.loads(path.read_text())), f"`{candidate}.json`{late}"
-    return {}, ""
+            summary, source = dict(json.loads(path.read_text())), f"`{candidate}.json`{late}"
+            break
+    for method, other in (ROWS_FROM.get(name, {}) if current and summary else {}).items():
+        path = directory / f"{other}.json"
+        rows = json.loads(path.read_text()) if path.is_file() else {}
+        summary.pop(method, None)  # the column's own grid ran another experiment, if any
+        if method in rows:
+            summary[method] = rows[method]
+        late = "" if method in rows else " (not written yet)"
+        source += f", its {method} row from `{other}.json`{late}"
+    return summary, source
 
 
 def _sources(loaded: dict[str, tuple[dict[str, Any], str]]) -> str:
