@@ -66,7 +66,11 @@ class BufferRelabel(DiscriminatorRounds):
         learned_np = learned.cpu().numpy().reshape(buf.rewards.shape)
         # log π of the sampled action under the current policy, as SB3 stored it, by default
         clipped = self._clipped_log_pi()
-        log_pi = self._log_pi(rows).cpu().numpy() if clipped else buf.log_probs
+        if clipped:  # at the inputs the actions were sampled at (VecNormalize's, back then)
+            seen = buf.observations if self.vec_normalize is not None else None
+            log_pi = self._log_pi(rows, seen).cpu().numpy()
+        else:
+            log_pi = buf.log_probs
         reward = learned_np - self.entropy_weight * log_pi.reshape(buf.rewards.shape)
         # Never hand SB3 NaN advantages: it would train on them without a word.
         require_finite(reward, f"round {self.n_rounds + 1}: the relabelled reward", DIVERGED)

@@ -59,11 +59,12 @@ class DiscriminatorRounds:
     def _clipped_log_pi(self) -> bool:
         return uses_clipped_log_pi(self.algo.policy, self.act_space, self.log_pi)
 
-    def _log_pi(self, rows: Rollout) -> torch.Tensor:
-        """log π(a|s) under the current policy, for expert or replayed rows (``log_pi``)."""
+    def _log_pi(self, rows: Rollout, policy_obs: np.ndarray | None = None) -> torch.Tensor:
+        """log π(a|s) under the current policy, for expert or replayed rows (``log_pi``);
+        ``policy_obs``: the rows' observations as the policy saw them, where known."""
         policy, clipped = self.algo.policy, self._clipped_log_pi()
         return policy_log_prob(
-            policy, rows, self.obs_space, self.act_space, self.vec_normalize, clipped
+            policy, rows, self.obs_space, self.act_space, self.vec_normalize, clipped, policy_obs
         )
 
     def n_disc_updates(self) -> int:

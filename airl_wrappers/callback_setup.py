@@ -255,9 +255,12 @@ class RewardModelSetup:
     def _expert_rows(self) -> Rollout:
         """The demonstrations as discriminator rows, with absorbing rows where they apply."""
         expert = self.demonstrations.transitions()
-        # Demonstrations hold the executed actions: log π sees those too.
+        # Demonstrations hold the executed actions: log π sees those too, in the policy's own
+        # units, which a squashing (gSDE) policy's are: [-1, 1], as its buffer's actions are.
+        policy = self.model.policy
+        pi_acts = policy.scale_action(expert.acts) if policy.squash_output else expert.acts
         rows = rollout_rows(
-            self.act_space, expert.obs, expert.next_obs, expert.terminated, expert.acts, expert.acts
+            self.act_space, expert.obs, expert.next_obs, expert.terminated, expert.acts, pi_acts
         )
         if not self.uses_absorbing:
             return rows

@@ -44,15 +44,21 @@ def policy_log_prob(
     act_space: spaces.Space[Any],
     vec_normalize: VecNormalize | None,
     clipped: bool,
+    policy_obs: np.ndarray | None = None,
 ) -> torch.Tensor:
     """log π(a|s) of each row (N,), with the policy's own observation normalisation applied.
 
     ``clipped``: of the executed action ``rows["g_acts"]`` under the clipped Gaussian;
-    otherwise of the sampled action ``rows["pi_acts"]``.
+    otherwise of the sampled action ``rows["pi_acts"]``. ``policy_obs``: the rows' observations
+    as the policy saw them (SB3's buffer's), instead of ``rows["obs"]`` normalised by today's
+    statistics, which VecNormalize has moved on from since it sampled them.
     """
-    obs = rows["obs"].reshape((-1, *(obs_space.shape or ())))
-    if vec_normalize is not None:
-        obs = np.asarray(vec_normalize.normalize_obs(obs), np.float32)
+    if policy_obs is not None:
+        obs = np.asarray(policy_obs, np.float32).reshape((-1, *(obs_space.shape or ())))
+    else:
+        obs = rows["obs"].reshape((-1, *(obs_space.shape or ())))
+        if vec_normalize is not None:
+            obs = np.asarray(vec_normalize.normalize_obs(obs), np.float32)
     device = policy.device
     with torch.no_grad():
         dist = policy.get_distribution(torch.as_tensor(obs, device=device))

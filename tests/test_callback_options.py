@@ -92,6 +92,63 @@ def test_clipped_log_pi_applies_to_gsde_policies(pendulum_demos: Demonstrations)
     torch.testing.assert_close(airl._log_pi(rows), expected)
 
 
+def test_a_squashing_policy_gets_the_experts_actions_in_its_own_units(
+    pendulum_demos: Demonstrations,
+) -> None:
+    # gSDE with squash_output: SB3's distribution and buffer hold actions in [-1, 1], and the
+    # demonstrations hold Pendulum's, in [-2, 2]: log π must see a / 2.
+    env = make_vec_env("Pendulum-v1", seed=0)
+    kwargs = {"squash_output": True}
+    model = PPO(
+        "MlpPolicy", env, n_steps=64, batch_size=64, seed=0, use_sde=True, policy_kwargs=kwargs
+    )
+    airl = AIRLCallback(pendulum_demos, seed=0)
+    airl.init_callback(model)
+    acts = pendulum_demos.transitions().acts.reshape(-1, 1)
+    assert np.abs(acts).max() > 1.5  # beyond ±1, where the unscaled action would saturate tanh
+    np.testing.assert_allclose(airl.expert["pi_acts"], acts / 2.0, atol=1e-6)
+    np.testing.assert_array_equal(airl.expert["g_acts"], acts)  # g sees the env's units
+    with torch.no_grad():
+        dist = model.policy.get_distribution(torch.as_tensor(airl.expert["obs"]))
+        expected = dist.log_prob(torch.as_tensor(acts / 2.0))
+    torch.testing.assert_close(airl._log_pi(airl.expert), expected, rtol=1e-4, atol=1e-4)
+
+
+def test_under_vec_normalize_clipped_log_pi_relabels_at_the_inputs_the_policy_saw(
+    pendulum_demos: Demonstrations,
+) -> None:
+    # VecNormalize's statistics move on every step, so the rollout's raw rows normalised at
+    # its end are not what the policy sampled from; the buffer's observations are.
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    env = VecNormalize(make_vec_env("Pendulum-v1", seed=0), norm_reward=False)
+    model = TRPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0)
+    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, log_pi="clipped")
+    seen: list[Any] = []
+    log_pi = airl._log_pi
+
+    def spy(rows: Any, policy_obs: Any = None) -> torch.Tensor:
+        seen.append(None if policy_obs is None else policy_obs.copy())
+        return log_pi(rows, policy_obs)
+
+    airl._log_pi = spy  # type: ignore[method-assign]
+    buffers = []
+    relabel = airl.relabel
+
+    def keep(rows: Any) -> Any:
+        buffers.append(model.rollout_buffer.observations.copy())
+        return relabel(rows)
+
+    airl.relabel = keep  # type: ignore[method-assign]
+    learn(model, airl)
+    given = [obs for obs in seen if obs is not None]
+    assert len(given) == 1  # the relabel's call; the discriminator's rows have no buffer
+    np.testing.assert_array_equal(given[0], buffers[0])
+    rows = airl.replay.rollouts[-1]
+    stale = env.normalize_obs(rows["obs"]).reshape(given[0].shape)
+    assert np.abs(stale - given[0]).max() > 0.1  # the difference it makes
+
+
 def test_discriminator_budget_scales_with_the_rollout(pendulum_demos: Demonstrations) -> None:
     # 2 envs x 16 steps = 32 rows, ratio 2 -> 64 samples a round in batches of 16: 4 steps.
     for n_envs, n_steps, expected in ((2, 16, 4), (1, 64, 8)):
