@@ -247,6 +247,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         self.generator = torch.Generator()
         self.n_rounds = 0
         self._pending_state: dict[str, Any] | None = None
+        self._restored_clock: dict[str, Any] | None = None
         self._warned_horizon = False
 
     # --- set-up -------------------------------------------------------------------------
@@ -256,7 +257,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
 
     # --- during the rollout --------------------------------------------------------------
     def _on_rollout_start(self) -> None:
-        self.recorder.start(self.algo._last_obs)
+        self.recorder.start(self.algo._last_obs, self.algo._last_episode_starts)
 
     def _on_step(self) -> bool:
         if self.recorder.step(self.locals) and not self.uses_absorbing:

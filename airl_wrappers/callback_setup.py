@@ -118,6 +118,7 @@ class RewardModelSetup:
     model: Any  # the on-policy algorithm (checked at set-up)
     vec_normalize: VecNormalize | None
     recorder: RolloutRecorder
+    _restored_clock: dict[str, Any] | None
     _apply_state: Callable[[dict[str, Any]], None]  # CallbackState's
     _check_absorbing_options: Callable[[dict[str, Any], RewardNetConfig], None]  # its too
     absorbing_weight: str
@@ -244,6 +245,10 @@ class RewardModelSetup:
 
     def _allocate(self) -> None:
         act_shape = tuple(self.act_space.shape or ())
+        # A checkpoint's clock, or a previous learn call's: episodes may run on across either.
+        previous = getattr(self, "recorder", None)
+        clock = self._restored_clock or (previous.clock() if previous is not None else None)
+        self._restored_clock = None
         self.recorder = RolloutRecorder(
             self.model.n_steps,
             self.model.n_envs,
@@ -251,6 +256,8 @@ class RewardModelSetup:
             act_shape,
             self.vec_normalize,
         )
+        if clock is not None:
+            self.recorder.set_clock(clock)
 
     def _expert_rows(self) -> Rollout:
         """The demonstrations as discriminator rows, with absorbing rows where they apply."""

@@ -47,6 +47,8 @@ class CallbackState:
     _pending_state: dict[str, Any] | None
     absorbing_log_pi: str
     absorbing_lr_scale: float | str
+    # A checkpoint's episode clock, which the recorder built after it takes (`_allocate`).
+    _restored_clock: dict[str, Any] | None
 
     def state_dict(self) -> dict[str, Any]:
         """A snapshot of the reward model, optimizer, replay and sampling state.
@@ -64,6 +66,9 @@ class CallbackState:
             "n_rounds": self.n_rounds,
             "absorbing_options": [self.absorbing_log_pi, float(self.absorbing_lr_scale)],
         }
+        recorder = getattr(self, "recorder", None)
+        if recorder is not None:  # an episode running across the checkpoint keeps its length
+            state["episode_clock"] = recorder.clock()
         if self.obs_moments is not None:  # tensors: checkpoints load with weights_only
             moments = self.obs_moments.state_dict()
             state["obs_moments"] = {k: torch.as_tensor(v) for k, v in moments.items()}
@@ -84,6 +89,12 @@ class CallbackState:
         self.replay.load_state_dict(state["replay"])
         self.generator.set_state(state["generator"])
         self.n_rounds = int(state["n_rounds"])
+        clock = state.get("episode_clock")  # absent from checkpoints before session 30
+        recorder = getattr(self, "recorder", None)
+        if clock is not None and recorder is not None:
+            recorder.set_clock(clock)
+        elif clock is not None:
+            self._restored_clock = clock
         if self.obs_moments is not None and "obs_moments" in state:
             moments = state["obs_moments"]
             self.obs_moments.load_state_dict({k: v.numpy() for k, v in moments.items()})

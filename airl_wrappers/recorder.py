@@ -2,10 +2,18 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
 from stable_baselines3.common.vec_env import VecNormalize
+
+# SB3's VecNormalize hands on only the clipped, normalised terminal observation.
+CLIPPED_TERMINAL = (
+    "VecNormalize clipped a terminal observation to its clip_obs={clip}, so s' of that step is "
+    "not what the env emitted, and g and h see it wrong at time-limit truncations: pass "
+    "VecNormalize(..., clip_obs=...) a bound the observations stay inside."
+)
 
 
 class RolloutRecorder:
@@ -51,8 +59,12 @@ class RolloutRecorder:
 
     def _raw(self, obs: np.ndarray) -> np.ndarray:
         """One observation as the environment emitted it (before VecNormalize)."""
-        raw = obs if self.vec_normalize is None else self.vec_normalize.unnormalize_obs(obs)
-        return np.asarray(raw).reshape(self.obs_dim)
+        vec = self.vec_normalize
+        if vec is None:
+            return np.asarray(obs).reshape(self.obs_dim)
+        if vec.norm_obs and np.any(np.abs(obs) >= vec.clip_obs):
+            warnings.warn(CLIPPED_TERMINAL.format(clip=vec.clip_obs), stacklevel=2)
+        return np.asarray(vec.unnormalize_obs(obs)).reshape(self.obs_dim)
 
     @property
     def obs(self) -> np.ndarray:
@@ -67,9 +79,25 @@ class RolloutRecorder:
             next_obs[t, i] = terminal
         return next_obs
 
-    def start(self, last_obs: Any) -> None:
-        """Begin a rollout from the algorithm's ``_last_obs``."""
+    def clock(self) -> dict[str, Any]:
+        """The episode clock (steps so far, each env's episode start), for checkpoints."""
+        return {"steps": self._steps_so_far, "episode_start": list(self._episode_start)}
+
+    def set_clock(self, clock: dict[str, Any]) -> None:
+        """Restore `clock`'s numbers; episode starts only for as many envs as this has."""
+        self._steps_so_far = int(clock["steps"])
+        starts = [int(k) for k in clock["episode_start"]]
+        if len(starts) == len(self._episode_start):
+            self._episode_start = starts
+
+    def start(self, last_obs: Any, episode_starts: Any = None) -> None:
+        """Begin a rollout from the algorithm's ``_last_obs``. ``episode_starts``: its
+        ``_last_episode_starts``, which marks the envs whose episode begins now: after a reset,
+        such as a resumed run's fresh envs, an episode's length counts from here."""
         self._clear()
+        if episode_starts is not None:
+            for i in np.flatnonzero(np.asarray(episode_starts)):
+                self._episode_start[i] = self._steps_so_far
         raw = last_obs if self.vec_normalize is None else self.vec_normalize.get_original_obs()
         if not isinstance(raw, np.ndarray):
             raise TypeError("AIRLCallback does not support dict observations")

@@ -156,3 +156,23 @@ def test_the_sampling_seed_is_the_callbacks_or_drawn_over_31_bits(
         airl.init_callback(TRPO("MlpPolicy", "Pendulum-v1", n_steps=64, batch_size=64))
         drawn.append(airl.generator.initial_seed())
     assert all(0 <= s < 2**31 for s in drawn) and max(drawn) > 2**30 and len(set(drawn)) > 20
+
+
+def test_a_checkpoint_carries_the_episode_clock_into_the_resumed_recorder(
+    cartpole_demos: Demonstrations,
+) -> None:
+    from tests.test_callback import learn
+
+    model = cartpole_ppo()
+    airl = AIRLCallback(cartpole_demos, seed=0, disc_batch_size=16)
+    learn(model, airl, rollouts=2)
+    clock = airl.state_dict()["episode_clock"]
+    assert clock["steps"] == 128  # two rollouts of 64 steps
+    assert clock == airl.recorder.clock() and 0 < clock["episode_start"][0] <= 128
+    resumed = AIRLCallback(cartpole_demos, seed=0)
+    resumed.load_state_dict(airl.state_dict())  # before learn: applied at set-up
+    resumed.init_callback(model)
+    assert resumed.recorder.clock() == clock
+    live = ready(cartpole_demos)  # and into a callback already set up
+    live.load_state_dict(airl.state_dict())
+    assert live.recorder.clock() == clock

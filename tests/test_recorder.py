@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -96,6 +97,9 @@ def test_vector_observations_keep_their_terminal_observation_whole() -> None:
 class FakeVecNormalize:
     """What the recorder uses of VecNormalize: buffers hold obs / 10, the env emitted obs."""
 
+    norm_obs = True
+    clip_obs = 10.0  # VecNormalize's default
+
     def __init__(self) -> None:
         self.raw = np.zeros((1, 1), np.float64)
 
@@ -132,3 +136,39 @@ def test_matrix_observations_are_recorded_flat() -> None:
     np.testing.assert_array_equal(rec.obs, [[[0, 1, 2, 3]]])
     np.testing.assert_array_equal(rec.next_obs, [[[5, 6, 7, 8]]])
     np.testing.assert_array_equal(rec.returned, [[[9, 9, 9, 9]]])
+
+
+def test_a_terminal_observation_clipped_by_vec_normalize_is_warned_about() -> None:
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    real = VecNormalize(make_vec_env("Pendulum-v1", seed=0))
+    assert {"norm_obs", "clip_obs"} <= vars(real).keys()  # what the fake stands in for
+    norm = FakeVecNormalize()
+    norm.clip_obs = 0.5
+    rec = RolloutRecorder(3, 1, 1, (1,), norm)  # type: ignore[arg-type]
+    rec.start(np.array([[0.1]], np.float32))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rec.step(step_locals([0.2], [True], [terminal(0.3)], 0))  # inside the bound: silent
+    with pytest.warns(UserWarning, match=r"clipped a terminal observation to its clip_obs=0\.5"):
+        rec.step(step_locals([0.2], [True], [terminal(-0.5)], 1))
+    np.testing.assert_allclose(rec.next_obs[:2, 0, 0], [3.0, -5.0])  # what it can: obs × 10
+
+
+def test_the_episode_clock_survives_a_checkpoint_and_restarts_at_a_reset() -> None:
+    # At the checkpoint (step 100) env 0's episode began at step 40 and env 1's at 90. The
+    # resumed run restored env 0 as it was but reset env 1 (SB3's _last_episode_starts), so
+    # 5 steps on their terminations end episodes of 65 and 5 steps.
+    rec = RolloutRecorder(5, 2, 1, (1,), None)
+    rec.set_clock({"steps": 100, "episode_start": [40, 90]})
+    rec.start(np.zeros((2, 1), np.float32), episode_starts=np.array([False, True]))
+    assert rec.clock() == {"steps": 100, "episode_start": [40, 100]}
+    for t in range(4):
+        rec.step(step_locals([0.0, 0.0], [False, False], [{}, {}], t))
+    rec.step(step_locals([0.0, 0.0], [True, True], [terminal(1.0), terminal(1.0)], 4))
+    assert rec.terminated_lengths == [65, 5]
+    assert rec.clock() == {"steps": 105, "episode_start": [105, 105]}
+    other = RolloutRecorder(5, 3, 1, (1,), None)  # another number of envs: only the steps
+    other.set_clock(rec.clock())
+    assert other.clock() == {"steps": 105, "episode_start": [0, 0, 0]}
