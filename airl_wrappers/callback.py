@@ -165,7 +165,8 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             terminating validation envs (session 24): "mean" and 30 where actions are a Box
             scored 0.593 against 0.521 for "zero" and 1 everywhere (the terminating ant 0.25
             against 0.05, Hopper 0.11 against 0.02); on Discrete actions they cost CartPole's
-            re-optimised reward (0.33 against 1.00), so there "auto" keeps "zero" and 1.
+            score (0.33 against 1.00; its rewards re-optimised to 0.39 and 0.07), so there
+            "auto" keeps "zero" and 1.
         seed: seeds the reward model's initialisation and minibatch sampling.
         save_reward_path: where to write the reward file when training ends (handy where no
             code runs after ``learn``, e.g. rl-zoo3's ``callback:`` entries).

@@ -80,7 +80,8 @@ def resolve_absorbing(
     AIRL, else 1 (session 24, docs/results.md: the two were chosen as one setting)."""
     # A Gaussian's −log π is several nats a step, which "zero" leaves out of the absorbing
     # row's logit; a Discrete policy's is under one nat, and there "mean" with a fast r_abs
-    # cost CartPole's re-optimised reward (0.33 against 1.00). GAIL's logit has no log π.
+    # cost CartPole's score (0.33 against 1.00; re-optimised 0.39 and 0.07). GAIL's logit
+    # has no log π.
     box_airl = isinstance(act_space, spaces.Box) and kind == "airl"
     chosen = ("mean" if box_airl else "zero") if log_pi == "auto" else log_pi
     if lr_scale != "auto":
