@@ -1,8 +1,9 @@
 """Snapshots of an AIRL callback's learning state, for checkpoints and exact resumes, and
 its reward files.
 
-A mixin of ``AIRLCallback``: the reward model, its optimizer, the replay of recent rollouts
-and the minibatch generator, which together make a resumed run continue as if never stopped.
+A mixin of ``AIRLCallback``: the reward model, its optimizer, the replay of recent rollouts,
+the minibatch generator and the episode clock (how long each running episode has lived, for
+the absorbing rows' weights), which together make a resumed run continue as if never stopped.
 """
 
 from __future__ import annotations

@@ -7,7 +7,8 @@ Round r's checkpoint is written at the start of rollout r + 1 (and at the end of
 the one point of SB3's loop where the policy update of rollout r is done and nothing of rollout
 r + 1 has happened yet. It is four files in OUT, each replaced atomically, then ``LATEST``:
 
-- ``airl-RRR.ckpt``: ``AIRLCallback.save_checkpoint`` (reward model, Adam, replay, sampler);
+- ``airl-RRR.ckpt``: ``AIRLCallback.save_checkpoint`` (reward model, Adam, replay, sampler,
+  episode clock);
 - ``model-RRR.zip``: ``model.save`` (policy, value optimizer, ``_last_obs``, timestep count);
 - ``extra-RRR.pkl``: what SB3's format leaves out: the global RNG states (torch, numpy,
   python), the environments (physics state, time-limit counters, their reset RNGs) and, with
