@@ -94,8 +94,9 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             ``"none"`` (raw, as the authors' code), ``"bounds"`` (the observation space's
             finite bounds onto [−1, 1]), ``"running"`` (mean and std of every expert and
             policy observation so far), ``"auto"`` (``"bounds"`` where the space has finite
-            bounds, ``"running"`` on the dimensions it leaves unbounded, as MuJoCo's are) or
-            ``"expert"`` (the expert's, which puts unseen states
+            bounds, ``"running"`` on the dimensions it leaves unbounded, as MuJoCo's are),
+            ``"shrink"`` (``"auto"`` that never divides by less than 1) or ``"expert"`` (the
+            expert's, which puts unseen states
             many σ away; see `airl_wrappers.obs_scaling`). Validation mazes: 0.71 with
             ``"none"``, 0.40 with ``"expert"``; ``"bounds"`` kept the mazes and gave Pendulum's
             re-optimised reward 0.95 against 0.91 with ``"none"`` (seed 10). On the authors'

@@ -27,7 +27,7 @@ from airl_wrappers.errors import (
     require_number,
 )
 from airl_wrappers.formats import resolve_time_limits
-from airl_wrappers.obs_scaling import RunningMoments, initial_scale, running_dims
+from airl_wrappers.obs_scaling import RunningMoments, divisor, initial_scale, running_dims
 from airl_wrappers.recorder import RolloutRecorder
 from airl_wrappers.replay import Rollout, rollout_rows, with_absorbing_rows
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
@@ -239,7 +239,7 @@ class RewardModelSetup:
         net = self.reward_net
         for buffer, moment in (
             (net.obs_mean, self.obs_moments.mean),
-            (net.obs_std, self.obs_moments.std),
+            (net.obs_std, divisor(self.obs_scaling, self.obs_moments.std)),
         ):
             running = torch.as_tensor(moment, dtype=torch.float32, device=self.device)
             buffer.copy_(torch.where(dims, running, buffer))

@@ -13,8 +13,8 @@ from typing import Any, Literal
 import numpy as np
 from gymnasium import spaces
 
-ObsScaling = Literal["none", "bounds", "running", "auto", "expert"]
-OBS_SCALINGS: tuple[str, ...] = ("none", "bounds", "running", "auto", "expert")
+ObsScaling = Literal["none", "bounds", "running", "auto", "shrink", "expert"]
+OBS_SCALINGS: tuple[str, ...] = ("none", "bounds", "running", "auto", "shrink", "expert")
 # Below this a dimension counts as constant: dividing by its std would only amplify noise.
 MIN_STD = 1e-6
 
@@ -51,11 +51,19 @@ def bounds_scale(space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
 
 def running_dims(scaling: str, space: spaces.Box) -> np.ndarray | None:
     """The dimensions whose scale follows `RunningMoments` under ``scaling``: all of them for
-    ``"running"``, those `bounds_scale` leaves alone for ``"auto"``; None if there are none."""
+    ``"running"``, those `bounds_scale` leaves alone for ``"auto"`` and ``"shrink"``; None if
+    there are none."""
     if scaling == "running":
         return np.ones(int(np.prod(space.shape)), bool)
     unbounded = ~bounded_dims(space)
-    return unbounded if scaling == "auto" and unbounded.any() else None
+    return unbounded if scaling in ("auto", "shrink") and unbounded.any() else None
+
+
+def divisor(scaling: str, std: np.ndarray) -> np.ndarray:
+    """What a running dimension is divided by: its std, or under ``"shrink"`` at least 1, so
+    that a dimension is only ever shrunk. A contact force that is almost always 0 has a tiny
+    std, and dividing by it turns one rare contact into hundreds of units."""
+    return np.maximum(std, 1.0) if scaling == "shrink" else std
 
 
 class RunningMoments:
@@ -95,7 +103,8 @@ def initial_scale(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(mean, std) the reward model starts with; ``"running"`` starts from the expert's and
     is then updated with every rollout (see `RunningMoments`), and ``"auto"`` is ``"bounds"``
-    on the bounded dimensions and ``"running"`` on the others."""
+    on the bounded dimensions and ``"running"`` on the others; ``"shrink"`` is ``"auto"``
+    with no divisor below 1 (`divisor`)."""
     dim = int(np.prod(space.shape))
     if scaling == "none":
         return np.zeros(dim), np.ones(dim)
@@ -103,8 +112,8 @@ def initial_scale(
         return bounds_scale(space)
     obs = np.asarray(expert_obs, np.float64).reshape(len(expert_obs), -1)
     mean, std = obs.mean(0), np.maximum(obs.std(0), MIN_STD)
-    if scaling == "auto":
+    if scaling in ("auto", "shrink"):
         finite = bounded_dims(space)
         centre, half_width = bounds_scale(space)
-        return np.where(finite, centre, mean), np.where(finite, half_width, std)
+        return np.where(finite, centre, mean), np.where(finite, half_width, divisor(scaling, std))
     return mean, std

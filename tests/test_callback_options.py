@@ -17,6 +17,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from airl_wrappers import (
     AIRLCallback,
     Demonstrations,
+    Episode,
     collect_demonstrations,
     load_reward,
     snapshot_path,
@@ -248,6 +249,39 @@ def test_auto_scaling_keeps_the_bounds_and_tracks_the_unbounded_dims(
     assert mean[2] == pytest.approx(seen[:, 2].mean(), rel=1e-5, abs=1e-6)
     assert std[2] == pytest.approx(seen[:, 2].std(), rel=1e-5)
     assert std[2] != pytest.approx(expert[:, 2].std(), rel=1e-3)  # the rollouts moved it
+
+
+def test_shrink_scaling_keeps_a_narrow_unbounded_dim_at_its_own_units(
+    pendulum_demos: Demonstrations,
+) -> None:
+    # Pendulum with its angular velocity unbounded and shrunk 100-fold (std well below 1):
+    # "shrink" centres it on the running mean and divides it by 1, not by its std.
+    space = gym.spaces.Box(
+        np.array([-1, -1, -np.inf], np.float32), np.array([1, 1, np.inf], np.float32)
+    )
+    scale = np.array([1.0, 1.0, 0.01], np.float32)
+
+    def make() -> gym.Env[Any, Any]:
+        return gym.wrappers.TransformObservation(
+            gym.make("Pendulum-v1"), lambda o: o * scale, space
+        )
+
+    narrow = [
+        Episode(ep.obs * scale, ep.acts, ep.rewards, ep.terminated, ep.truncated)
+        for ep in pendulum_demos.episodes
+    ]
+    demos = Demonstrations(narrow, pendulum_demos.metadata)
+    model = TRPO("MlpPolicy", make_vec_env(make, seed=0), n_steps=64, batch_size=64, seed=0)
+    airl = AIRLCallback(demos, seed=0, disc_batch_size=16, obs_scaling="shrink")
+    probe = learn(model, airl, rollouts=2)
+    expert = np.concatenate([ep.obs for ep in narrow])
+    seen = np.concatenate([expert, *(s["obs"].reshape(-1, 3) for s in probe.snapshots)])
+    assert seen[:, 2].std() < 0.1
+    assert isinstance(airl.reward_net, RewardNet)
+    mean, std = airl.reward_net.obs_mean.numpy(), airl.reward_net.obs_std.numpy()
+    np.testing.assert_array_equal(std, [1.0, 1.0, 1.0])
+    np.testing.assert_array_equal(mean[:2], [0.0, 0.0])
+    assert mean[2] == pytest.approx(seen[:, 2].mean(), rel=1e-5, abs=1e-6)
 
 
 @pytest.mark.parametrize(

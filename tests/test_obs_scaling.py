@@ -42,6 +42,18 @@ def test_auto_is_bounds_where_finite_and_the_experts_statistics_elsewhere() -> N
     assert running_dims("auto", ARENA) is None and running_dims("bounds", half_open) is None
 
 
+def test_shrink_is_auto_that_never_divides_by_less_than_one() -> None:
+    # dim 1 spreads wide (std 2: divided by 2), dim 2 is an almost constant contact (std
+    # 0.005: divided by 1, where "auto" divides by 0.005 and makes 0.01 two whole units).
+    space = spaces.Box(np.array([0.0, -np.inf, -np.inf]), np.array([4.0, np.inf, np.inf]))
+    expert = np.array([[1.0, 10.0, 0.0], [3.0, 14.0, 0.01]])
+    mean, std = initial_scale("shrink", space, expert)
+    np.testing.assert_allclose(mean, [2.0, 12.0, 0.005])
+    np.testing.assert_allclose(std, [2.0, 2.0, 1.0])
+    np.testing.assert_allclose(initial_scale("auto", space, expert)[1], [2.0, 2.0, 0.005])
+    np.testing.assert_array_equal(running_dims("shrink", space), [False, True, True])
+
+
 def test_running_moments_equal_the_statistics_of_everything_seen() -> None:
     rng = np.random.default_rng(0)
     shapes = [(0, 1, 5), (4, 0.1, 50), (-2, 3, 1)]
