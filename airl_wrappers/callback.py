@@ -101,7 +101,8 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             ``"none"``, 0.40 with ``"expert"``; ``"bounds"`` kept the mazes and gave Pendulum's
             re-optimised reward 0.95 against 0.91 with ``"none"`` (seed 10). On the authors'
             ant ``"auto"`` learned nothing (−0.01 against 0.57; session 22): its contact
-            dimensions, almost always 0, get a tiny std, and a rare contact then moves g far.
+            dimensions, almost always 0, get a tiny std, and a rare contact then moves g far;
+            ``"shrink"`` mends that, but gave 0.55 there against 0.57 (session 30).
         disc_updates: discriminator gradient steps per rollout; ``None`` derives them from
             ``disc_sample_ratio``, so that rollouts of any size get comparable training.
         disc_sample_ratio: with ``disc_updates=None``, policy samples (and as many expert
