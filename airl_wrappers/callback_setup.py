@@ -28,7 +28,7 @@ from airl_wrappers.errors import (
 )
 from airl_wrappers.formats import resolve_time_limits
 from airl_wrappers.obs_scaling import RunningMoments, divisor, initial_scale, running_dims
-from airl_wrappers.recorder import RolloutRecorder
+from airl_wrappers.recorder import RolloutRecorder, keep_raw_terminal_observations
 from airl_wrappers.replay import Rollout, rollout_rows, with_absorbing_rows
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig, make_net
 from airl_wrappers.spaces import action_dim, check_supported, obs_dim
@@ -141,6 +141,8 @@ class RewardModelSetup:
         if self.demonstrations.metadata.get("unsure_ends"):  # imitation's terminal=True at a limit
             self.demonstrations = resolve_time_limits(self.demonstrations, self.time_limit)
         self.vec_normalize = unwrap_vec_normalize(env)
+        if self.vec_normalize is not None:
+            keep_raw_terminal_observations(self.vec_normalize)
         self.device = self.model.device
         if self.reward_net is None:
             pending = self._pending_state

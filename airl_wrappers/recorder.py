@@ -6,14 +6,39 @@ import warnings
 from typing import Any
 
 import numpy as np
-from stable_baselines3.common.vec_env import VecNormalize
+from stable_baselines3.common.vec_env import VecEnvWrapper, VecNormalize
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
-# SB3's VecNormalize hands on only the clipped, normalised terminal observation.
+# Where `RawTerminalObservations` keeps a terminal observation as the env emitted it.
+RAW_TERMINAL = "airl_raw_terminal_observation"
+# Without it, SB3's VecNormalize hands on only the clipped, normalised terminal observation.
 CLIPPED_TERMINAL = (
     "VecNormalize clipped a terminal observation to its clip_obs={clip}, so s' of that step is "
     "not what the env emitted, and g and h see it wrong at time-limit truncations: pass "
     "VecNormalize(..., clip_obs=...) a bound the observations stay inside."
 )
+
+
+class RawTerminalObservations(VecEnvWrapper):
+    """Copies each terminal observation into its info under ``RAW_TERMINAL`` before a
+    VecNormalize above replaces ``terminal_observation`` by its normalised value, clipped at
+    ``clip_obs``, which cannot be undone (a contact force almost always 0 crosses it)."""
+
+    def reset(self) -> Any:
+        return self.venv.reset()
+
+    def step_wait(self) -> VecEnvStepReturn:
+        obs, rewards, dones, infos = self.venv.step_wait()
+        for i in np.flatnonzero(dones):
+            if "terminal_observation" in infos[i]:
+                infos[i][RAW_TERMINAL] = infos[i]["terminal_observation"]
+        return obs, rewards, dones, infos
+
+
+def keep_raw_terminal_observations(vec_normalize: VecNormalize) -> None:
+    """Put `RawTerminalObservations` right beneath ``vec_normalize``, once."""
+    if not isinstance(vec_normalize.venv, RawTerminalObservations):
+        vec_normalize.venv = RawTerminalObservations(vec_normalize.venv)
 
 
 class RolloutRecorder:
@@ -57,10 +82,10 @@ class RolloutRecorder:
         self._ends: list[tuple[int, int, np.ndarray]] = []  # (step, env, terminal obs)
         self.terminated[:] = 0.0
 
-    def _raw(self, obs: np.ndarray) -> np.ndarray:
-        """One observation as the environment emitted it (before VecNormalize)."""
-        vec = self.vec_normalize
-        if vec is None:
+    def _terminal(self, info: dict[str, Any]) -> np.ndarray:
+        """A terminal observation as the environment emitted it (before VecNormalize)."""
+        vec, obs = self.vec_normalize, info.get(RAW_TERMINAL, info["terminal_observation"])
+        if vec is None or RAW_TERMINAL in info:
             return np.asarray(obs).reshape(self.obs_dim)
         if vec.norm_obs and np.any(np.abs(obs) >= vec.clip_obs):
             warnings.warn(CLIPPED_TERMINAL.format(clip=vec.clip_obs), stacklevel=2)
@@ -118,7 +143,7 @@ class RolloutRecorder:
         if dones.any():
             infos = locals_["infos"]
             for i in np.flatnonzero(dones):
-                self._ends.append((t, int(i), self._raw(infos[i]["terminal_observation"])))
+                self._ends.append((t, int(i), self._terminal(infos[i])))
                 if not infos[i].get("TimeLimit.truncated"):
                     self.terminated[t, i] = 1.0
                     self.terminated_lengths.append(self._steps_so_far - self._episode_start[i])

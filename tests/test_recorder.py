@@ -5,6 +5,7 @@ from __future__ import annotations
 import warnings
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -172,3 +173,45 @@ def test_the_episode_clock_survives_a_checkpoint_and_restarts_at_a_reset() -> No
     other = RolloutRecorder(5, 3, 1, (1,), None)  # another number of envs: only the steps
     other.set_clock(rec.clock())
     assert other.clock() == {"steps": 105, "episode_start": [0, 0, 0]}
+
+
+class Counter(gym.Env[np.ndarray, np.ndarray]):
+    """Observes its own step count, unbounded, ends at step 5 (a truncation)."""
+
+    observation_space = gym.spaces.Box(-np.inf, np.inf, (1,), np.float32)
+    action_space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
+
+    def reset(self, *, seed: int | None = None, options: Any = None) -> Any:
+        super().reset(seed=seed)
+        self.t = 0
+        return np.zeros(1, np.float32), {}
+
+    def step(self, action: np.ndarray) -> Any:
+        self.t += 1
+        return np.array([self.t], np.float32), 0.0, False, self.t == 5, {}
+
+
+def test_under_vec_normalize_the_terminal_observation_is_the_envs_own() -> None:
+    # VecNormalize(clip_obs=0.5) clips every count beyond half a σ, and so the terminal
+    # observation 5 it hands on; the callback keeps the env's own beneath it.
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from airl_wrappers import AIRLCallback, Demonstrations, Episode
+    from airl_wrappers.recorder import RawTerminalObservations
+
+    counts = np.arange(6, dtype=np.float32).reshape(6, 1)
+    episode = Episode(counts, np.zeros((5, 1), np.float32), np.zeros(5), False, True)
+    demos = Demonstrations([episode] * 4, {"env_id": "Counter"})
+    env = VecNormalize(DummyVecEnv([Counter]), norm_reward=False, clip_obs=0.5)
+    model = PPO("MlpPolicy", env, n_steps=16, batch_size=16, seed=0)
+    airl = AIRLCallback(demos, seed=0, disc_batch_size=8)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        model.learn(16, callback=airl)
+    ends = np.flatnonzero(np.arange(16) % 5 == 4)  # steps 4, 9, 14 end an episode
+    np.testing.assert_array_equal(airl.recorder.next_obs[ends, 0, 0], [5.0, 5.0, 5.0])
+    np.testing.assert_array_equal(airl.recorder.obs[ends, 0, 0], [4.0, 4.0, 4.0])
+    model.learn(16, callback=airl, reset_num_timesteps=False)  # set up again: wrapped once
+    assert isinstance(env.venv, RawTerminalObservations)
+    assert not isinstance(env.venv.venv, RawTerminalObservations)
