@@ -250,7 +250,6 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         self.generator = torch.Generator()
         self.n_rounds = 0
         self._pending_state: dict[str, Any] | None = None
-        self._restored_clock: dict[str, Any] | None = None
         self._warned_horizon = False
 
     # --- set-up -------------------------------------------------------------------------

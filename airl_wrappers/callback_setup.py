@@ -119,7 +119,6 @@ class RewardModelSetup:
     model: Any  # the on-policy algorithm (checked at set-up)
     vec_normalize: VecNormalize | None
     recorder: RolloutRecorder
-    _restored_clock: dict[str, Any] | None
     _apply_state: Callable[[dict[str, Any]], None]  # CallbackState's
     _check_absorbing_options: Callable[[dict[str, Any], RewardNetConfig], None]  # its too
     absorbing_weight: str
@@ -144,6 +143,7 @@ class RewardModelSetup:
         if self.vec_normalize is not None:
             keep_raw_terminal_observations(self.vec_normalize)
         self.device = self.model.device
+        self._allocate()  # before a checkpoint's state, whose episode clock it takes
         if self.reward_net is None:
             pending = self._pending_state
             config = RewardNetConfig.from_dict(pending["config"]) if pending else self._new_config()
@@ -159,7 +159,6 @@ class RewardModelSetup:
         self.expert = self._expert_rows()
         if not self.uses_absorbing and self.expert["terminated"].any():
             self._warn_horizon()
-        self._allocate()
 
     def _warn_horizon(self) -> None:
         if not self._warned_horizon:
@@ -248,10 +247,8 @@ class RewardModelSetup:
 
     def _allocate(self) -> None:
         act_shape = tuple(self.act_space.shape or ())
-        # A checkpoint's clock, or a previous learn call's: episodes may run on across either.
+        # A previous learn call's clock: its episodes may run on into this one.
         previous = getattr(self, "recorder", None)
-        clock = self._restored_clock or (previous.clock() if previous is not None else None)
-        self._restored_clock = None
         self.recorder = RolloutRecorder(
             self.model.n_steps,
             self.model.n_envs,
@@ -259,8 +256,8 @@ class RewardModelSetup:
             act_shape,
             self.vec_normalize,
         )
-        if clock is not None:
-            self.recorder.set_clock(clock)
+        if previous is not None:
+            self.recorder.set_clock(previous.clock())
 
     def _expert_rows(self) -> Rollout:
         """The demonstrations as discriminator rows, with absorbing rows where they apply."""

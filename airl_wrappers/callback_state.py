@@ -22,6 +22,7 @@ from airl_wrappers.demonstrations import Demonstrations
 from airl_wrappers.discriminator import DiscriminatorTrainer, own_absorbing_group
 from airl_wrappers.errors import AIRLError, require_count
 from airl_wrappers.obs_scaling import RunningMoments
+from airl_wrappers.recorder import RolloutRecorder
 from airl_wrappers.replay import RolloutReplay
 from airl_wrappers.reward_file import save_reward_file
 from airl_wrappers.reward_net import GAILNet, RewardNet, RewardNetConfig
@@ -48,8 +49,7 @@ class CallbackState:
     _pending_state: dict[str, Any] | None
     absorbing_log_pi: str
     absorbing_lr_scale: float | str
-    # A checkpoint's episode clock, which the recorder built after it takes (`_allocate`).
-    _restored_clock: dict[str, Any] | None
+    recorder: RolloutRecorder  # built at set-up, before a pending state is applied
 
     def state_dict(self) -> dict[str, Any]:
         """A snapshot of the reward model, optimizer, replay and sampling state.
@@ -67,9 +67,8 @@ class CallbackState:
             "n_rounds": self.n_rounds,
             "absorbing_options": [self.absorbing_log_pi, float(self.absorbing_lr_scale)],
         }
-        recorder = getattr(self, "recorder", None)
-        if recorder is not None:  # an episode running across the checkpoint keeps its length
-            state["episode_clock"] = recorder.clock()
+        # an episode running across the checkpoint keeps its length
+        state["episode_clock"] = self.recorder.clock()
         if self.obs_moments is not None:  # tensors: checkpoints load with weights_only
             moments = self.obs_moments.state_dict()
             state["obs_moments"] = {k: torch.as_tensor(v) for k, v in moments.items()}
@@ -90,12 +89,8 @@ class CallbackState:
         self.replay.load_state_dict(state["replay"])
         self.generator.set_state(state["generator"])
         self.n_rounds = int(state["n_rounds"])
-        clock = state.get("episode_clock")  # absent from checkpoints before session 30
-        recorder = getattr(self, "recorder", None)
-        if clock is not None and recorder is not None:
-            recorder.set_clock(clock)
-        elif clock is not None:
-            self._restored_clock = clock
+        if "episode_clock" in state:  # absent from checkpoints before session 30
+            self.recorder.set_clock(state["episode_clock"])
         if self.obs_moments is not None and "obs_moments" in state:
             moments = state["obs_moments"]
             self.obs_moments.load_state_dict({k: v.numpy() for k, v in moments.items()})

@@ -84,8 +84,10 @@ class RolloutRecorder:
 
     def _terminal(self, info: dict[str, Any]) -> np.ndarray:
         """A terminal observation as the environment emitted it (before VecNormalize)."""
-        vec, obs = self.vec_normalize, info.get(RAW_TERMINAL, info["terminal_observation"])
-        if vec is None or RAW_TERMINAL in info:
+        if RAW_TERMINAL in info:
+            return np.asarray(info[RAW_TERMINAL]).reshape(self.obs_dim)
+        vec, obs = self.vec_normalize, info["terminal_observation"]
+        if vec is None:
             return np.asarray(obs).reshape(self.obs_dim)
         if vec.norm_obs and np.any(np.abs(obs) >= vec.clip_obs):
             warnings.warn(CLIPPED_TERMINAL.format(clip=vec.clip_obs), stacklevel=2)
