@@ -185,7 +185,15 @@ def test_vec_wrapper_over_subproc_equals_over_dummy(tmp_path: Path, state_only: 
 # ------------------------------------------------------------------ devices
 
 
-DEVICES = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
+# "cuda" is always a case, so a machine without it reports a skip instead of silently testing
+# CPU against CPU only.
+DEVICES = [
+    "cpu",
+    pytest.param(
+        "cuda",
+        marks=pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device"),
+    ),
+]
 
 
 @pytest.mark.parametrize("device", DEVICES)
