@@ -495,9 +495,10 @@ def test_tables_put_our_summary_beside_the_papers_numbers(tmp_path: Path) -> Non
     assert "pointmaze: `maze_defaults/transfer_pointmaze.json`; ant: none yet." in text
     assert "Pendulum-v1: `imitation_Pendulum-v1.json`; Ant-v5: none yet" in text
     # A row from a grid of its own replaces the column's, and says where it came from.
-    (tmp_path / "session25").mkdir()
+    ant_current = tables.CURRENT["transfer_ant"]
+    (tmp_path / ant_current).parent.mkdir(parents=True)
     ant = {"oracle": dict(row, mean=400.0), "gail": dict(row, mean=-9.0)}
-    (tmp_path / "session25" / "transfer_ant.json").write_text(json.dumps(ant))
+    (tmp_path / f"{ant_current}.json").write_text(json.dumps(ant))
     text = tables.render(tmp_path)
     assert "| GAIL, policy transfer | -27.00 ± 10.00 (0.90) | -29.90 | — | -58.80 |" in text
     assert "its gail row from `session29/transfer_ant.json` (not written yet)" in text
@@ -506,7 +507,7 @@ def test_tables_put_our_summary_beside_the_papers_numbers(tmp_path: Path) -> Non
     text = tables.render(tmp_path)
     assert "| GAIL, policy transfer | -27.00 ± 10.00 (0.90) | -29.90 | -30.00 ± 10.00" in text
     assert "| TRPO, true reward | — | -8.45 | 400.00 ± 10.00" in text
-    assert "ant: `session25/transfer_ant.json`, its gail row from `session29/" in text
+    assert f"ant: `{ant_current}.json`, its gail row from `session29/" in text
     # --first: the first grids' top-level summaries, whatever CURRENT names.
     first = tables.render(tmp_path, current=False)
     assert "| GAIL, policy transfer | -30.00 ± 10.00" in first
