@@ -84,10 +84,11 @@ def _table(columns: list[str], ours: dict[str, dict[str, Any]], paper: dict[str,
 # Where a column's current run lives when it is not the top-level summary, which stays the
 # first grid's (the first defaults, 200k-600k steps): the maze's is the package defaults' run of
 # session 8; the MuJoCo imitation columns are issue 14's 2M-step grids on the sampled sets; the
-# ant's is the authors' ant at 2M re-optimisation steps (the top-level one is Ant-v5 at gear 150).
+# ant's is the authors' ant at 2M re-optimisation steps, rerun in session 31 after the fix of the
+# terminal observation under VecNormalize (the top-level one is Ant-v5 at gear 150).
 CURRENT = {
     "transfer_pointmaze": "maze_defaults/transfer_pointmaze",
-    "transfer_ant": "session25/transfer_ant",
+    "transfer_ant": "session31/ant_R4/transfer_ant",
     "imitation_HalfCheetah-v5": "session17/imitation_HalfCheetah-v5",
     "imitation_Swimmer-v5": "session22/imitation_Swimmer-v5",
     "imitation_Ant-v5": "session25/imitation_Ant-v5",
