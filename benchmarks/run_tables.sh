@@ -86,11 +86,11 @@ for env_out in HalfCheetah-v5:session17 Swimmer-v5:session22 Ant-v5:session25; d
   RUN_OUT="$OUT/${env_out#*:}" run benchmarks.imitation --env "${env_out%%:*}" --seeds 3 \
     --steps 2000000 --policy-reward g --g-hidden 32,32
 done
-# Table 1's ant column on the authors' ant (issue 14): the oracle and random at 2M (session 25's
-# grid; its AIRL cells predate the raw-terminal fix and are not rerun), then both AIRL rewards at the
-# round-4 snapshot session 16's rule chose (rerun at the fix in session 31: 40k AIRL steps, 2M
-# re-optimisation steps), then GAIL's policy trained 2M steps (session 29). The later grids
-# adopt the first one's oracle and random runs, so the column has one scale.
+# Table 1's ant column on the authors' ant (issue 14): the oracle and random at 2M (session
+# 25's grid; its AIRL cells predate the raw-terminal fix and are not rerun), then both AIRL
+# rewards at the round-4 snapshot session 16's rule chose (rerun at the fix in session 31: 40k
+# AIRL steps, 2M re-optimisation steps), then GAIL's policy trained 2M steps (session 29). The
+# later grids adopt the first one's oracle and random runs, so the column has one scale.
 ANT="--task ant --seeds 5 --steps 40000 --transfer-steps 2000000 --policy-reward g \
   --entropy-weight 0.1 --g-hidden 32,32 --obs-scaling bounds --disc-grad-penalty 0.001"
 RUN_OUT="$OUT/session25" run benchmarks.transfer $ANT --methods oracle random
