@@ -46,6 +46,8 @@ class Phase:
     n_envs: int
     trpo: dict[str, Any]
     normalize: bool = False  # VecNormalize observations (never rewards: AIRL replaces them)
+    # With normalize: VecNormalize rewards too (a learned reward's re-optimisation; session 32).
+    norm_reward: bool = False
     airl: dict[str, Any] | None = None  # AIRLCallback keyword arguments
     reward: Path | None = None  # train on LearnedRewardWrapper(env, reward)
     shaped: bool = False  # with reward: pay f = g + γ·h(s') − h(s) instead of g
@@ -90,10 +92,20 @@ class Checkpointer(BaseCallback):
         steps, d = self.model.num_timesteps, self.directory
         if self.airl is not None:
             self.airl.save_checkpoint(d / f"airl-{steps}.pt")
-        rms = getattr(self.model.get_vec_normalize_env(), "obs_rms", None)
-        if rms is not None:  # an .npz, not VecNormalize.save: nothing pickled to read back
+        vec_normalize = self.model.get_vec_normalize_env()
+        if vec_normalize is not None:  # an .npz, not VecNormalize.save: nothing pickled
+            rms: Any = vec_normalize.obs_rms  # a dict only for Dict spaces, not used here
+            ret = vec_normalize.ret_rms
             buffer = io.BytesIO()
-            np.savez(buffer, mean=rms.mean, var=rms.var, count=np.asarray(rms.count))
+            np.savez(
+                buffer,
+                mean=rms.mean,
+                var=rms.var,
+                count=np.asarray(rms.count),
+                ret_mean=ret.mean,
+                ret_var=ret.var,
+                ret_count=np.asarray(ret.count),
+            )
             atomic_write_bytes(d / f"vecnorm-{steps}.npz", buffer.getvalue())
         self.model.save(d / "model.tmp.zip")
         os.replace(d / "model.tmp.zip", d / "model.zip")  # written last: it names the step
@@ -152,10 +164,15 @@ def read_curve(path: Path) -> list[tuple[int, float, int]]:
 
 
 def restore_obs_rms(env: VecNormalize, stats_file: Path) -> None:
-    """Load a checkpoint's observation statistics (``vecnorm-<steps>.npz``) into ``env``."""
+    """Load a checkpoint's observation statistics (``vecnorm-<steps>.npz``) into ``env``, and
+    its return statistics where the file has them (files before session 32 do not)."""
     with np.load(stats_file, allow_pickle=False) as stats:
         rms: Any = env.obs_rms
         rms.mean, rms.var, rms.count = stats["mean"], stats["var"], float(stats["count"])
+        if "ret_mean" in stats:
+            ret: Any = env.ret_rms
+            ret.mean, ret.var = stats["ret_mean"], stats["ret_var"]
+            ret.count = float(stats["ret_count"])
 
 
 def load_finished(directory: Path, env_id: str, algo: str = "trpo") -> Trained:
@@ -187,8 +204,11 @@ def train_phase(directory: Path, phase: Phase, seed: int) -> Trained:
         wrapper_class=wrapper,
         wrapper_kwargs={"reward": str(phase.reward), "shaped": phase.shaped} if wrapper else None,
     )
+    if phase.norm_reward and not phase.normalize:
+        raise ValueError("norm_reward needs normalize: VecNormalize carries both")
     if phase.normalize:
-        env = VecNormalize(env, norm_reward=False)
+        gamma = phase.trpo.get("gamma", 0.99)  # the discount of the returns it scales by
+        env = VecNormalize(env, norm_reward=phase.norm_reward, gamma=gamma)
         if done:
             restore_obs_rms(env, directory / f"vecnorm-{done}.npz")
     airl = AIRLCallback(**phase.airl) if phase.airl is not None else None

@@ -33,11 +33,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--env", help="re-optimise on this env (default: the task's test env)")
     parser.add_argument("--steps", type=positive_int, help="default: the task's transfer steps")
     parser.add_argument("--seed", type=int, default=1, help="the learner's (transfer: seed + 1)")
+    parser.add_argument(
+        "--norm-reward",
+        action="store_true",
+        help="VecNormalize the learned reward too (the learner's observations are normalised)",
+    )
     parser.add_argument("--eval-episodes", type=positive_int, default=20)
     parser.add_argument("--workdir", type=Path, required=True)
     args = parser.parse_args(argv)
-    if not args.reward.is_file():
-        parser.error(f"no reward file {args.reward}")
     if args.imitation is not None:
         if args.env not in (None, args.imitation):
             parser.error("--imitation re-optimises on its own env; leave --env out")
@@ -48,12 +51,17 @@ def main(argv: list[str] | None = None) -> int:
         env_id = args.env or task.test_id
         learner = (task.transfer_steps, task.n_envs, task.trpo, task.normalize)
     default_steps, n_envs, trpo, normalize = learner
+    if args.norm_reward and not normalize:
+        parser.error("--norm-reward: the learners of this task or env do not VecNormalize")
+    if not args.reward.is_file():
+        parser.error(f"no reward file {args.reward}")
     phase = Phase(
         env_id,
         args.steps or default_steps,
         n_envs,
         trpo,
         normalize=normalize,
+        norm_reward=args.norm_reward,
         reward=args.reward,
         progress=False,
     )

@@ -87,6 +87,21 @@ def test_bad_arguments_exit_2(main: Any, argv: list[str]) -> None:
 
 
 @pytest.mark.parametrize(
+    ("main", "argv"),
+    [
+        (transfer.main, ["--task", "pointmaze", "--reopt-norm-reward"]),
+        (reopt_probe.main, ["r.airl", "--task", "pointmaze", "--norm-reward", "--workdir", "w"]),
+    ],
+)
+def test_norm_reward_flags_refuse_a_learner_without_vecnormalize(
+    main: Any, argv: list[str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2 and "do not VecNormalize" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
     ("main", "argv", "env_id"),
     [
         (imitation.main, ["--env", "HalfCheetah-v5"], "HalfCheetah-v5"),
@@ -190,6 +205,52 @@ def test_interrupted_phase_resumes_from_its_last_checkpoint(
     mtime = (tmp_path / "run" / "model.zip").stat().st_mtime_ns
     train_phase(tmp_path / "run", phase(), seed=0)  # finished: loads, trains nothing
     assert (tmp_path / "run" / "model.zip").stat().st_mtime_ns == mtime
+
+
+class RewardsSeen(BaseCallback):
+    """Keeps the first rollout's buffered rewards, as the learner saw them."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.rewards: np.ndarray | None = None
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        if self.rewards is None:
+            self.rewards = self.model.rollout_buffer.rewards.copy()
+
+
+def test_norm_reward_scales_a_learned_reward_and_resumes_its_return_statistics(
+    tmp_path: Path,
+) -> None:
+    # g = 10·cos θ: about 10 a step, far from the unit scale VecNormalize's rewards keep
+    reward = linear_pendulum_reward(tmp_path / "g.airl", [10.0, 0.0, 0.0])
+    trpo = {"n_steps": 256, "batch_size": 256, "n_critic_updates": 2}
+
+    def phase(norm_reward: bool, *callbacks: BaseCallback) -> Phase:
+        kwargs = {"normalize": True, "norm_reward": norm_reward, "reward": reward}
+        return Phase("Pendulum-v1", 1024, 1, trpo, checkpoints=4, progress=False,
+                     callbacks=list(callbacks), **kwargs)  # fmt: skip
+
+    raw, scaled = RewardsSeen(), RewardsSeen()
+    train_phase(tmp_path / "raw", phase(False, raw), seed=0)
+    with pytest.raises(Interrupted):
+        train_phase(tmp_path / "run", phase(True, scaled, Crash(at=600)), seed=0)
+    assert raw.rewards is not None and scaled.rewards is not None
+    assert np.abs(raw.rewards).mean() > 5  # the learned reward itself
+    ratio = scaled.rewards / raw.rewards  # one positive scale per step: the running return std
+    assert np.all(ratio > 0) and np.abs(scaled.rewards).mean() < 0.5 * np.abs(raw.rewards).mean()
+    with np.load(tmp_path / "run" / "vecnorm-512.npz") as stats:
+        saved = float(stats["ret_count"]), stats["ret_var"].copy()
+    assert saved[0] > 500  # one return per step (and SB3's epsilon)
+    trained = train_phase(tmp_path / "run", phase(True), seed=0)  # resumes at 512
+    assert trained.vec_normalize is not None and trained.vec_normalize.norm_reward
+    assert trained.vec_normalize.ret_rms.count > saved[0] + 500  # continued, not restarted
+    with pytest.raises(ValueError, match="norm_reward needs normalize"):
+        bad = replace(phase(True), normalize=False)
+        train_phase(tmp_path / "bad", bad, seed=0)
 
 
 def test_sac_re_optimises_a_learned_reward_and_refuses_the_callback(tmp_path: Path) -> None:
