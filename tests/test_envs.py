@@ -27,8 +27,9 @@ GYM_DISABLED_ANT = "airl_wrappers/DisabledAntGymnasium-v0"
 MAZE_VALIDATION = "airl_wrappers/PointMazeValidation-v0"
 MAZE_MIDDLE = "airl_wrappers/PointMazeValidationMiddle-v0"
 VALIDATION_ANT = "airl_wrappers/ValidationAnt-v0"
+REAR_ANT = "airl_wrappers/ValidationAntRear-v0"
 TERMINATING_ANT = "airl_wrappers/TerminatingAnt-v0"
-ANTS = (ANT, DISABLED_ANT, VALIDATION_ANT, GYM_ANT, GYM_DISABLED_ANT)
+ANTS = (ANT, DISABLED_ANT, VALIDATION_ANT, REAR_ANT, GYM_ANT, GYM_DISABLED_ANT)
 ALL_IDS = (MAZE_TRAIN, MAZE_TEST, MAZE_VALIDATION, MAZE_MIDDLE, *ANTS, TERMINATING_ANT)
 
 # Waypoints through the gap at the left end (x ~ 0.05) or the right end (x ~ 0.5, or 0.56 at
@@ -417,6 +418,23 @@ def test_validation_ant_cripples_one_plus_y_leg_only() -> None:
     np.testing.assert_array_equal(validation.geom_friction[:, 0], 1.5)
     assert (validation.nbody, validation.nq, validation.nv) == (14, 15, 14)
     env = gym.make(VALIDATION_ANT)
+    assert env.spec is not None and env.spec.max_episode_steps == ant.HORIZON
+    assert env.observation_space.shape == (111,)
+
+
+def test_rear_validation_ant_cripples_the_two_minus_x_legs_only() -> None:
+    """A harder third body: front_right_leg (-x, +y) and back_leg (-x, -y) shortened and at
+    gear 1; it shares back_leg with the disabled ant, whose other crippled leg is at +x."""
+    rear = gym.make(REAR_ANT).unwrapped.model  # type: ignore[attr-defined]
+    weak = {"hip_2", "ankle_2", "hip_3", "ankle_3"}
+    assert motor_gears(rear) == {j: 1.0 if j in weak else 30.0 for j in JOINTS}
+    assert motor_joints(rear) == list(JOINTS)
+    full, short = (0.2, 0.4, 0.2, 0.08), (0.1, 0.2, 0.1, 0.08)
+    for hip in ("hip_1", "hip_2", "hip_3", "hip_4"):
+        assert leg_geometry(rear, hip) == pytest.approx(short if hip in weak else full)
+    for hip, x_y in (("hip_2", [-0.2, 0.2]), ("hip_3", [-0.2, -0.2])):  # both behind, at -x
+        np.testing.assert_allclose(rear.body_pos[rear.joint(hip).bodyid[0]], [*x_y, 0])
+    env = gym.make(REAR_ANT)
     assert env.spec is not None and env.spec.max_episode_steps == ant.HORIZON
     assert env.observation_space.shape == (111,)
 

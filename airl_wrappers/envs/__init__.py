@@ -20,6 +20,7 @@ id                                              horizon  what
 ``airl_wrappers/Ant-v0``                        500      the authors' CustomAnt-v0 (gear 30)
 ``airl_wrappers/DisabledAnt-v0``                500      their DisabledAnt-v0: back legs crippled
 ``airl_wrappers/ValidationAnt-v0``              500      one +y leg crippled (selection)
+``airl_wrappers/ValidationAntRear-v0``          500      both -x legs crippled (selection)
 ``airl_wrappers/TerminatingAnt-v0``             500      Ant-v0 ending outside z 0.2-1 (selection)
 ``airl_wrappers/AntGymnasium-v0``               500      earlier Ant-v0: on Ant-v5, gear 150
 ``airl_wrappers/DisabledAntGymnasium-v0``       500      earlier DisabledAnt-v0 (gear 150 -> 5)
@@ -63,6 +64,11 @@ _SPECS: dict[str, tuple[str, int, dict[str, Any]]] = {
         "airl_wrappers.envs.ant:AuthorsAntEnv",
         500,
         {"disabled": True, "crippled": "front_left"},
+    ),
+    "airl_wrappers/ValidationAntRear-v0": (
+        "airl_wrappers.envs.ant:AuthorsAntEnv",
+        500,
+        {"disabled": True, "crippled": "rear"},
     ),
     # For choices about envs that terminate: Gymnasium's healthy-height rule, which the authors'
     # ant turns off. Its expert leaves the range (by jumping) in about half its episodes.

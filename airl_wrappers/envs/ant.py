@@ -57,9 +57,15 @@ DISABLED_JOINTS = ("hip_3", "ankle_3", "hip_4", "ankle_4")
 # (+y) side, Gymnasium's front_left_leg at (+x, +y), crippled the same way (length and gear).
 VALIDATION_LEGS = ("front_left_leg",)
 VALIDATION_JOINTS = ("hip_1", "ankle_1")
+# A harder third body (session 32): the two legs at -x, behind the direction the reward pays
+# for, Gymnasium's front_right_leg (-x, +y) and back_leg (-x, -y). It shares back_leg with the
+# disabled ant but is not its mirror image (that would be the +y pair, nearly the test body).
+REAR_LEGS = ("front_right_leg", "back_leg")
+REAR_JOINTS = ("hip_2", "ankle_2", "hip_3", "ankle_3")
 CRIPPLED: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "back": (DISABLED_LEGS, DISABLED_JOINTS),
     "front_left": (VALIDATION_LEGS, VALIDATION_JOINTS),
+    "rear": (REAR_LEGS, REAR_JOINTS),
 }
 # angry_ant_crippled (154-155): thigh_length = 0.1 (was 0.2), ankle_length = 0.2 (was 0.4), per
 # axis of the capsules' diagonal fromto; the ankle body moves to the thigh's new end (165, 177).
@@ -138,7 +144,7 @@ def authors_ant_xml(
     """Edit Gymnasium's ``ant.xml`` into the authors' ``ant_env(gear=30)`` or, with ``disabled``,
     ``angry_ant_crippled(gear=30)``: gear, friction and eyes as above; on the disabled ant the
     legs of ``CRIPPLED[crippled]`` (``"back"``: ``DISABLED_LEGS``, the authors'; ``"front_left"``:
-    the validation ant's) shortened to ``DISABLED_*_LENGTH`` and their motors at gear 1.
+    the validation ant's; ``"rear"``: the rear validation ant's) shortened to ``DISABLED_*_LENGTH`` and their motors at gear 1.
     ``authors_motor_order`` also reorders the disabled ant's motors as the authors' were.
     Raises ``ValueError`` if the source does not have the expected structure."""
     if crippled not in CRIPPLED:
