@@ -137,6 +137,8 @@ def test_ant_tasks_are_the_authors_ant_and_the_earlier_gymnasium_pair(
     # Settings are chosen on the validation ant, a third body: only the test env differs.
     validation = transfer.TASKS["ant-validation"]
     assert validation == replace(ant, test_id="airl_wrappers/ValidationAnt-v0")
+    rear = transfer.TASKS["ant-validation-rear"]
+    assert rear == replace(ant, test_id="airl_wrappers/ValidationAntRear-v0")
     # The earlier pair still runs on the demonstrations shipped for it.
     phases = capture_phases(monkeypatch, transfer)
     args = transfer.build_parser().parse_args(["--task", "ant-gymnasium"])
