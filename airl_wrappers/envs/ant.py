@@ -144,7 +144,8 @@ def authors_ant_xml(
     """Edit Gymnasium's ``ant.xml`` into the authors' ``ant_env(gear=30)`` or, with ``disabled``,
     ``angry_ant_crippled(gear=30)``: gear, friction and eyes as above; on the disabled ant the
     legs of ``CRIPPLED[crippled]`` (``"back"``: ``DISABLED_LEGS``, the authors'; ``"front_left"``:
-    the validation ant's; ``"rear"``: the rear validation ant's) shortened to ``DISABLED_*_LENGTH`` and their motors at gear 1.
+    the validation ant's; ``"rear"``: the rear validation ant's) shortened to
+    ``DISABLED_*_LENGTH`` and their motors at gear 1.
     ``authors_motor_order`` also reorders the disabled ant's motors as the authors' were.
     Raises ``ValueError`` if the source does not have the expected structure."""
     if crippled not in CRIPPLED:
