@@ -64,9 +64,7 @@ TASKS["pointmaze-validation"] = replace(
 TASKS["ant-validation"] = replace(TASKS["ant"], test_id="airl_wrappers/ValidationAnt-v0")
 # A harder third body (both -x legs crippled): the round-4 reward re-optimises to 1.21 of the
 # oracle on the one-leg ant above, so that ant tells little apart near the top (session 32).
-TASKS["ant-validation-rear"] = replace(
-    TASKS["ant"], test_id="airl_wrappers/ValidationAntRear-v0"
-)
+TASKS["ant-validation-rear"] = replace(TASKS["ant"], test_id="airl_wrappers/ValidationAntRear-v0")
 # The ant pair that "ant" ran on before it became the authors' ant (docs/envs.md): the shipped
 # demonstrations and docs/results.md's disabled-ant rows (transfer_ant.*) are of this pair.
 TASKS["ant-gymnasium"] = replace(
