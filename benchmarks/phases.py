@@ -45,8 +45,9 @@ class Phase:
     steps: int
     n_envs: int
     trpo: dict[str, Any]
-    normalize: bool = False  # VecNormalize observations (never rewards: AIRL replaces them)
-    # With normalize: VecNormalize rewards too (a learned reward's re-optimisation; session 32).
+    normalize: bool = False  # VecNormalize observations
+    # With normalize, rewards too: for re-optimising a learned reward (session 32), never in an
+    # AIRL phase, whose callback replaces the rewards after the env has given them.
     norm_reward: bool = False
     airl: dict[str, Any] | None = None  # AIRLCallback keyword arguments
     reward: Path | None = None  # train on LearnedRewardWrapper(env, reward)
@@ -189,6 +190,8 @@ def load_finished(directory: Path, env_id: str, algo: str = "trpo") -> Trained:
 
 def train_phase(directory: Path, phase: Phase, seed: int) -> Trained:
     """Train, resume, or (when finished) just load one phase; returns the trained policy."""
+    if phase.norm_reward and (not phase.normalize or phase.airl is not None):
+        raise ValueError("norm_reward needs normalize (VecNormalize carries both) and no AIRL")
     directory.mkdir(parents=True, exist_ok=True)
     saved = directory / "model.zip"
     learner = LEARNERS[phase.algo]
@@ -204,8 +207,6 @@ def train_phase(directory: Path, phase: Phase, seed: int) -> Trained:
         wrapper_class=wrapper,
         wrapper_kwargs={"reward": str(phase.reward), "shaped": phase.shaped} if wrapper else None,
     )
-    if phase.norm_reward and not phase.normalize:
-        raise ValueError("norm_reward needs normalize: VecNormalize carries both")
     if phase.normalize:
         gamma = phase.trpo.get("gamma", 0.99)  # the discount of the returns it scales by
         env = VecNormalize(env, norm_reward=phase.norm_reward, gamma=gamma)

@@ -250,9 +250,11 @@ def test_norm_reward_scales_a_learned_reward_and_resumes_its_return_statistics(
     trained = train_phase(tmp_path / "run", phase(True), seed=0)  # resumes at 512
     assert trained.vec_normalize is not None and trained.vec_normalize.norm_reward
     assert trained.vec_normalize.ret_rms.count > saved[0] + 500  # continued, not restarted
-    with pytest.raises(ValueError, match="norm_reward needs normalize"):
-        bad = replace(phase(True), normalize=False)
-        train_phase(tmp_path / "bad", bad, seed=0)
+    airl = {"demonstrations": str(demos_path("Pendulum-v1"))}
+    for bad in (replace(phase(True), normalize=False), replace(phase(True), airl=airl)):
+        with pytest.raises(ValueError, match="norm_reward needs normalize"):
+            train_phase(tmp_path / "bad", bad, seed=0)
+    assert not (tmp_path / "bad").exists()  # refused before anything is written
 
 
 def test_sac_re_optimises_a_learned_reward_and_refuses_the_callback(tmp_path: Path) -> None:
