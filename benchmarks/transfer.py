@@ -83,7 +83,7 @@ METHODS = ("airl_state_only", "airl_state_action", "gail", "oracle", "random")
 
 # The settings that the oracle and random runs never read, so --scale-from may share them
 # between grids that differ in these alone.
-SCALE_UNREAD = frozenset({"gail_steps", "reopt_norm_reward"})
+SCALE_UNREAD = frozenset({"steps", "gail_steps", "reopt_norm_reward"})
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -52,7 +52,8 @@ def test_scale_from_takes_the_oracle_and_random_and_refuses_a_grid_they_would_di
     scale = json.loads((first / "transfer_pointmaze.json").read_text())
 
     second = tmp_path / "second"
-    argv = [*common, "--methods", "gail", "--gail-steps", "4096", "--out", str(second)]
+    airl_budget = [*common[:-4], "--steps", "1024", *common[-2:]]  # the oracle never reads it
+    argv = [*airl_budget, "--methods", "gail", "--gail-steps", "4096", "--out", str(second)]
     argv += ["--workdir", str(tmp_path / "w2"), "--scale-from", str(first / "transfer_pointmaze")]
     capsys.readouterr()
     assert transfer.main(argv) == 0
