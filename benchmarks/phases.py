@@ -166,7 +166,8 @@ def read_curve(path: Path) -> list[tuple[int, float, int]]:
 
 def restore_obs_rms(env: VecNormalize, stats_file: Path) -> None:
     """Load a checkpoint's observation statistics (``vecnorm-<steps>.npz``) into ``env``, and
-    its return statistics where the file has them (files before session 32 do not)."""
+    its return statistics where the file has them (files before session 32 do not; the
+    running return of the episode under way restarts at 0, as at any episode's start)."""
     with np.load(stats_file, allow_pickle=False) as stats:
         rms: Any = env.obs_rms
         rms.mean, rms.var, rms.count = stats["mean"], stats["var"], float(stats["count"])

@@ -83,7 +83,7 @@ METHODS = ("airl_state_only", "airl_state_action", "gail", "oracle", "random")
 
 # The settings that the oracle and random runs never read, so --scale-from may share them
 # between grids that differ in these alone.
-SCALE_UNREAD = frozenset({"steps", "gail_steps", "reopt_norm_reward"})
+SCALE_UNREAD = frozenset({"steps", "gail_steps"})
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -137,12 +137,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="every method's learner: TRPO, or SB3's PPO with the task's rollout, discount and "
         "networks (its own defaults otherwise)",
     )
-    parser.add_argument(
-        "--reopt-norm-reward",
-        action="store_true",
-        help="re-optimise learned rewards under VecNormalize(norm_reward=True): rewards divided "
-        "by the running std of the discounted return (the oracle keeps the true reward's scale)",
-    )
     add_common_flags(parser)
     return parser
 
@@ -162,8 +156,6 @@ def settings_of(args: argparse.Namespace) -> tuple[Task, dict[str, Any]]:
         settings["gail_steps"] = args.gail_steps
     if args.algo != "trpo":
         settings["algo"] = args.algo
-    if args.reopt_norm_reward:
-        settings["reopt_norm_reward"] = True
     # Only when given, so that the grids run without them keep their hash.
     if args.demos is not None:
         settings["demos"] = str(args.demos)
@@ -220,11 +212,7 @@ def make_methods(
                 policy_reward=task.policy_reward,
                 g_hidden=task.g_hidden,
             )
-            reward = run / "reward.airl"
-            norm_reward = args.reopt_norm_reward
-            reopt = Phase(
-                task.test_id, task.transfer_steps, reward=reward, norm_reward=norm_reward, **common
-            )
+            reopt = Phase(task.test_id, task.transfer_steps, reward=run / "reward.airl", **common)
             policy = train_phase(run / "reopt", reopt, seed + 1)  # fresh policy, other seed
             mean, std = true_return(policy, task.test_id, episodes, seed)
             steps = task.steps + task.transfer_steps
@@ -258,8 +246,6 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     task, settings = settings_of(args)
-    if args.reopt_norm_reward and not task.normalize:
-        parser.error(f"--reopt-norm-reward: task {args.task}'s learners do not VecNormalize")
     if args.demos is not None and not args.demos.is_file():
         parser.error(f"--demos {args.demos}: no such file")
     if args.demos is None and set(args.methods) & {"airl_state_only", "airl_state_action", "gail"}:

@@ -86,18 +86,11 @@ def test_bad_arguments_exit_2(main: Any, argv: list[str]) -> None:
     assert exit_info.value.code == 2
 
 
-@pytest.mark.parametrize(
-    ("main", "argv"),
-    [
-        (transfer.main, ["--task", "pointmaze", "--reopt-norm-reward"]),
-        (reopt_probe.main, ["r.airl", "--task", "pointmaze", "--norm-reward", "--workdir", "w"]),
-    ],
-)
-def test_norm_reward_flags_refuse_a_learner_without_vecnormalize(
-    main: Any, argv: list[str], capsys: pytest.CaptureFixture[str]
+def test_norm_reward_flag_refuses_a_learner_without_vecnormalize(
+    capsys: pytest.CaptureFixture[str],
 ) -> None:
     with pytest.raises(SystemExit) as exit_info:
-        main(argv)
+        reopt_probe.main(["r.airl", "--task", "pointmaze", "--norm-reward", "--workdir", "w"])
     assert exit_info.value.code == 2 and "do not VecNormalize" in capsys.readouterr().err
 
 
