@@ -238,11 +238,11 @@ def test_norm_reward_scales_a_learned_reward_and_resumes_its_return_statistics(
     ratio = scaled.rewards / raw.rewards  # one positive scale per step: the running return std
     assert np.all(ratio > 0) and np.abs(scaled.rewards).mean() < 0.5 * np.abs(raw.rewards).mean()
     with np.load(tmp_path / "run" / "vecnorm-512.npz") as stats:
-        saved = float(stats["ret_count"]), stats["ret_var"].copy()
-    assert saved[0] > 500  # one return per step (and SB3's epsilon)
+        saved_count = float(stats["ret_count"])
+    assert saved_count > 500  # one return per step (and SB3's epsilon)
     trained = train_phase(tmp_path / "run", phase(True), seed=0)  # resumes at 512
     assert trained.vec_normalize is not None and trained.vec_normalize.norm_reward
-    assert trained.vec_normalize.ret_rms.count > saved[0] + 500  # continued, not restarted
+    assert trained.vec_normalize.ret_rms.count > saved_count + 500  # continued, not restarted
     airl = {"demonstrations": str(demos_path("Pendulum-v1"))}
     for bad in (replace(phase(True), normalize=False), replace(phase(True), airl=airl)):
         with pytest.raises(ValueError, match="norm_reward needs normalize"):

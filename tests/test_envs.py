@@ -402,41 +402,37 @@ def test_authors_ant_xml_rejects_unexpected_models() -> None:
         ant.authors_ant_xml("<mujoco/>", True, authors_motor_order=True, crippled="front_left")
 
 
+def assert_third_body(env_id: str, crippled: dict[str, list[float]]) -> Any:
+    """``env_id`` is the authors' ant with the legs of the hips in ``crippled`` (hip -> the leg's
+    x, y on the torso) shortened and their hip and ankle motors at gear 1, the rest as the ant's;
+    returns its model."""
+    model = gym.make(env_id).unwrapped.model  # type: ignore[attr-defined]
+    weak = {j for hip in crippled for j in (hip, hip.replace("hip", "ankle"))}
+    assert motor_gears(model) == {j: 1.0 if j in weak else 30.0 for j in JOINTS}
+    assert motor_joints(model) == list(JOINTS)
+    full, short = (0.2, 0.4, 0.2, 0.08), (0.1, 0.2, 0.1, 0.08)
+    for hip in ("hip_1", "hip_2", "hip_3", "hip_4"):
+        assert leg_geometry(model, hip) == pytest.approx(short if hip in crippled else full)
+    for hip, x_y in crippled.items():
+        np.testing.assert_allclose(model.body_pos[model.joint(hip).bodyid[0]], [*x_y, 0])
+    env = gym.make(env_id)
+    assert env.spec is not None and env.spec.max_episode_steps == ant.HORIZON
+    assert env.observation_space.shape == (111,)
+    return model
+
+
 def test_validation_ant_cripples_one_plus_y_leg_only() -> None:
     """A third body for choosing settings: front_left_leg (+x, +y) shortened and at gear 1, as
     the disabled ant's two -y legs are; every other leg, gear and the physics as the ant's."""
-    healthy, validation = (gym.make(i).unwrapped.model for i in (ANT, VALIDATION_ANT))  # type: ignore[attr-defined]
-    weak = {"hip_1", "ankle_1"}
-    assert motor_gears(validation) == {j: 1.0 if j in weak else 30.0 for j in JOINTS}
-    assert motor_joints(validation) == list(JOINTS)
-    full, short = (0.2, 0.4, 0.2, 0.08), (0.1, 0.2, 0.1, 0.08)
-    for hip in ("hip_1", "hip_2", "hip_3", "hip_4"):
-        assert leg_geometry(validation, hip) == pytest.approx(short if hip == "hip_1" else full)
-    np.testing.assert_allclose(
-        validation.body_pos[validation.joint("hip_1").bodyid[0]], [0.2, 0.2, 0]
-    )
+    validation = assert_third_body(VALIDATION_ANT, {"hip_1": [0.2, 0.2]})
     np.testing.assert_array_equal(validation.geom_friction[:, 0], 1.5)
     assert (validation.nbody, validation.nq, validation.nv) == (14, 15, 14)
-    env = gym.make(VALIDATION_ANT)
-    assert env.spec is not None and env.spec.max_episode_steps == ant.HORIZON
-    assert env.observation_space.shape == (111,)
 
 
 def test_rear_validation_ant_cripples_the_two_minus_x_legs_only() -> None:
     """A harder third body: front_right_leg (-x, +y) and back_leg (-x, -y) shortened and at
     gear 1; it shares back_leg with the disabled ant, whose other crippled leg is at +x."""
-    rear = gym.make(REAR_ANT).unwrapped.model  # type: ignore[attr-defined]
-    weak = {"hip_2", "ankle_2", "hip_3", "ankle_3"}
-    assert motor_gears(rear) == {j: 1.0 if j in weak else 30.0 for j in JOINTS}
-    assert motor_joints(rear) == list(JOINTS)
-    full, short = (0.2, 0.4, 0.2, 0.08), (0.1, 0.2, 0.1, 0.08)
-    for hip in ("hip_1", "hip_2", "hip_3", "hip_4"):
-        assert leg_geometry(rear, hip) == pytest.approx(short if hip in weak else full)
-    for hip, x_y in (("hip_2", [-0.2, 0.2]), ("hip_3", [-0.2, -0.2])):  # both behind, at -x
-        np.testing.assert_allclose(rear.body_pos[rear.joint(hip).bodyid[0]], [*x_y, 0])
-    env = gym.make(REAR_ANT)
-    assert env.spec is not None and env.spec.max_episode_steps == ant.HORIZON
-    assert env.observation_space.shape == (111,)
+    assert_third_body(REAR_ANT, {"hip_2": [-0.2, 0.2], "hip_3": [-0.2, -0.2]})
 
 
 def test_terminating_ant_ends_where_the_torso_leaves_0_2_to_1_and_is_ant_v0_before() -> None:
