@@ -19,6 +19,7 @@ from airl_wrappers.errors import (
 )
 from airl_wrappers.formats import load_demonstrations, resolve_time_limits
 from airl_wrappers.metrics import epic_distance, pearson
+from airl_wrappers.reward_average import average_rewards
 from airl_wrappers.reward_file import LearnedReward, load_reward
 from airl_wrappers.reward_net import RewardNet, RewardNetConfig
 from airl_wrappers.vec_wrapper import LearnedRewardVecEnvWrapper
@@ -44,6 +45,7 @@ __all__ = [
     "UnsupportedAlgorithmError",
     "VariableHorizonWarning",
     "__version__",
+    "average_rewards",
     "collect_demonstrations",
     "epic_distance",
     "load_demonstrations",

@@ -15,7 +15,7 @@ from stable_baselines3 import A2C, PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 from torch import nn
 
-from airl_wrappers import AIRLCallback, snapshot_path
+from airl_wrappers import AIRLCallback, average_rewards, snapshot_path
 from airl_wrappers.atomic import atomic_write_bytes
 from airl_wrappers.cli_parser import positive_int
 from airl_wrappers.obs_scaling import OBS_SCALINGS
@@ -168,12 +168,20 @@ def snapshot_kwargs(args: argparse.Namespace, reward: Path) -> dict[str, Any]:
 
 def add_reopt_round(parser: argparse.ArgumentParser) -> None:
     """``--reopt-round R``, for scripts that re-optimise in the same run: the snapshot of round R
-    (saved by ``--snapshot-every``), not the final reward; ``check_reopt_round`` checks it."""
-    parser.add_argument(
+    (saved by ``--snapshot-every``), not the final reward; or ``--reopt-average``: the parameter
+    average of every snapshot saved. ``check_reopt_round`` checks them."""
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument(
         "--reopt-round",
         type=positive_int,
         help="re-optimise the reward snapshot of this round, not the final reward "
         "(a multiple of --snapshot-every)",
+    )
+    which.add_argument(
+        "--reopt-average",
+        action="store_true",
+        help="re-optimise the uniform parameter average of every snapshot that "
+        "--snapshot-every saved (airl_wrappers.average_rewards), not the final reward",
     )
 
 
@@ -181,11 +189,19 @@ def check_reopt_round(parser: argparse.ArgumentParser, args: argparse.Namespace)
     """A usage error unless ``--reopt-round`` names a round that ``--snapshot-every`` saves."""
     if args.reopt_round and (not args.snapshot_every or args.reopt_round % args.snapshot_every):
         parser.error("--reopt-round needs a --snapshot-every that divides it")
+    if args.reopt_average and not args.snapshot_every:
+        parser.error("--reopt-average needs --snapshot-every: it averages the snapshots saved")
 
 
 def reopt_reward(args: argparse.Namespace, reward: Path) -> Path:
-    """The file to re-optimise: ``reward``, or its snapshot of ``--reopt-round``."""
-    return snapshot_path(reward, args.reopt_round) if args.reopt_round else reward
+    """The file to re-optimise: ``reward``, its snapshot of ``--reopt-round``, or (with
+    ``--reopt-average``) ``reward-average.airl`` beside it, the mean of every snapshot."""
+    if args.reopt_round:
+        return snapshot_path(reward, args.reopt_round)
+    if args.reopt_average:
+        snapshots = sorted(reward.parent.glob(f"{reward.stem}-round*{reward.suffix}"))
+        return average_rewards(snapshots, reward.with_name(f"{reward.stem}-average{reward.suffix}"))
+    return reward
 
 
 def package_defaults() -> dict[str, Any]:

@@ -98,6 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     settings |= {"first_seed": args.first_seed} if args.first_seed else {}
     settings |= {"reopt_shaped": True} if args.reopt_shaped else {}
     settings |= {"reopt_round": args.reopt_round} if args.reopt_round else {}
+    settings |= {"reopt_average": True} if args.reopt_average else {}
     settings |= {"algo": args.algo} if args.algo != "trpo" else {}
     settings |= {"reopt_algo": args.reopt_algo} if args.reopt_algo != args.algo else {}
     settings |= {"reopt_steps": args.reopt_steps} if args.reopt_steps else {}
@@ -111,6 +112,7 @@ def main(argv: list[str] | None = None) -> int:
     tag += f"_seeds{args.first_seed}+" if args.first_seed else ""
     tag += "_reopt-shaped" if args.reopt_shaped else ""
     tag += f"_reopt-round{args.reopt_round}" if args.reopt_round else ""
+    tag += "_reopt-average" if args.reopt_average else ""
     tag += f"_{args.algo}" if args.algo != "trpo" else ""
     tag += f"_reopt-{args.reopt_algo}" if args.reopt_algo != args.algo else ""
     tag += f"_reopt-steps{args.reopt_steps}" if args.reopt_steps else ""

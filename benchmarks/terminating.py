@@ -85,6 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     settings |= {"first_seed": args.first_seed} if args.first_seed else {}
     settings |= {"cut_expert_falls": args.cut_expert_falls} if args.cut_expert_falls else {}
     settings |= {"reopt_round": args.reopt_round} if args.reopt_round else {}
+    settings |= {"reopt_average": True} if args.reopt_average else {}
     settings |= {"package_defaults": package_defaults()}  # a changed default: a new directory
     name = f"terminating_{args.env.replace('/', '__')}"
     own = {method: tuple(kwargs) for method, kwargs in METHODS.items()}

@@ -287,6 +287,40 @@ def test_defaults_re_optimise_a_snapshot_with_sac_when_asked(tmp_path: Path, cap
     assert "--snapshot-every that divides it" in capsys.readouterr().err
 
 
+def test_reopt_average_re_optimises_the_mean_of_every_snapshot(tmp_path: Path, capsys: Any) -> None:
+    import argparse
+
+    from airl_wrappers import snapshot_path
+    from benchmarks.common import add_reopt_round, check_reopt_round, reopt_reward
+
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--snapshot-every", type=int)
+    add_reopt_round(parser)
+    args = parser.parse_args(["--snapshot-every", "1", "--reopt-average"])
+    check_reopt_round(parser, args)
+    reward = tmp_path / "reward.airl"
+    linear_pendulum_reward(reward, [9.0, 9.0, 9.0])  # the final reward: not a snapshot
+    linear_pendulum_reward(snapshot_path(reward, 2), [0.0, 4.0, 2.0])
+    linear_pendulum_reward(snapshot_path(reward, 1), [2.0, 0.0, 0.0])
+    path = reopt_reward(args, reward)
+    assert path == tmp_path / "reward-average.airl"
+    mean = load_reward(path)
+    assert mean.metadata["extra"]["averaged_from"] == [
+        "reward-round00001.airl",
+        "reward-round00002.airl",
+    ]
+    # g = (1, 2, 1) · s
+    np.testing.assert_allclose(mean.g(np.array([1.0, 1.0, 3.0], np.float32)), 6.0, rtol=1e-6)
+    for argv, error in [
+        (["--reopt-average"], "--reopt-average needs --snapshot-every"),
+        (["--snapshot-every", "1", "--reopt-round", "1", "--reopt-average"], "not allowed with"),
+    ]:
+        with pytest.raises(SystemExit) as exit_info:
+            defaults.main(argv)
+        assert exit_info.value.code == 2
+        assert error in capsys.readouterr().err
+
+
 def check_outputs(out: Path, name: str, methods: set[str]) -> dict[str, Any]:
     summary = json.loads((out / f"{name}.json").read_text())
     assert set(summary) == methods
