@@ -73,7 +73,8 @@ def average_rewards(
                 )
         for name, t in tensors.items():
             total[name] += weight * t.astype(np.float64)
-    mean = {name: (t / w.sum()).astype(first[name].dtype) for name, t in total.items()}
+    # np.asarray: a 0-d tensor (the absorbing logit) divides to a numpy scalar, not an array
+    mean = {name: np.asarray(t / w.sum(), first[name].dtype) for name, t in total.items()}
     mean |= {name: first[name] for name in _SCALING}
     net = RewardNet(RewardNetConfig.from_dict(first_meta["config"]))
     net.load_state_dict({k: torch.from_numpy(v) for k, v in mean.items()}, strict=True)

@@ -59,6 +59,19 @@ def test_weights_weight_each_parameter(tmp_path: Path) -> None:
     np.testing.assert_allclose(reward.g(np.array([1.0, 5.0, 1.0], np.float32)), 6.0, rtol=1e-6)
 
 
+def test_the_absorbing_logit_is_averaged_too(tmp_path: Path) -> None:
+    config = RewardNetConfig(obs_dim=3, act_dim=1, g_hidden=(), h_hidden=(), absorbing=True)
+    paths = []
+    for i, logit in enumerate([-1.0, -3.0]):
+        net = RewardNet(config)
+        with torch.no_grad():
+            assert net.absorbing_logit is not None
+            net.absorbing_logit.fill_(logit)
+        paths.append(save_reward_file(tmp_path / f"{i}.airl", net, OBS, ACT))
+    mean = load_reward(average_rewards(paths, tmp_path / "m.airl"))
+    assert mean.absorbing_value == pytest.approx(0.99 / 0.01 * -2.0)  # γ·r_abs / (1 − γ)
+
+
 def test_one_file_averages_to_itself(tmp_path: Path) -> None:
     a = linear_reward(tmp_path / "a.airl", [1.0, -2.0, 0.5], 0.25)
     s = np.random.default_rng(0).normal(size=(20, 3)).astype(np.float32)
