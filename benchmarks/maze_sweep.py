@@ -39,7 +39,7 @@ import numpy as np
 import torch
 
 import airl_wrappers.envs  # noqa: F401  (registers the mazes)
-from airl_wrappers import snapshot_path
+from airl_wrappers import average_rewards, snapshot_path
 from airl_wrappers.data import demos_path
 from benchmarks.common import Record, positive_int, write_json
 from benchmarks.entropy_bonus import EntropyBonus
@@ -128,7 +128,14 @@ SETTINGS: dict[str, dict[str, Any]] = {
     "alpha0.1-gp1e-4": PACKAGE_DEFAULTS | {"disc_grad_penalty": 1e-4},
     # Session 21's F: the defaults with log π floored at −5 a dimension in the logit.
     "alpha0.1-floor5": PACKAGE_DEFAULTS | {"disc_log_pi_floor": -5.0},
+    # Session 33's E8: the defaults, every round saved, and the parameter average of them all
+    # re-optimised (airl_wrappers.average_rewards), not the final reward.
+    "alpha0.1-average": PACKAGE_DEFAULTS | {"snapshot_every": 1, "reopt_average": True},
+    # ... and the same runs' final rewards: the defaults at today's code, at re-optimising cost.
+    "alpha0.1-average-final": {"snapshot_of": "alpha0.1-average", "round": None},
 }
+# Keys of a setting that the sweep reads, never passed to AIRLCallback.
+SWEEP_KEYS = ("snapshot_every", "reopt_average")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -166,10 +173,15 @@ def make_methods(args: argparse.Namespace, workdir: Path) -> dict[str, Any]:
             if "snapshot_of" in setting:  # an earlier reward of another setting's run
                 wait_for(reward)
             else:
-                kwargs = BASE | setting | {"seed": seed, "demonstrations": str(demos_path(TRAIN))}
-                kwargs |= {"save_reward_path": str(reward), "save_reward_every": SNAPSHOT_EVERY}
+                own = {k: v for k, v in setting.items() if k not in SWEEP_KEYS}
+                kwargs = BASE | own | {"seed": seed, "demonstrations": str(demos_path(TRAIN))}
+                final = root / "reward.airl"
+                every = setting.get("snapshot_every", SNAPSHOT_EVERY)
+                kwargs |= {"save_reward_path": str(final), "save_reward_every": every}
                 phase = Phase(TRAIN, args.steps, airl=kwargs, **common)
                 policy = train_phase(root / "irl", phase, seed)
+                if setting.get("reopt_average"):
+                    average_rewards(sorted(root.glob("reward-round*.airl")), reward)
             returns = {}
             for maze, env_id in VALIDATION.items():
                 shaped = setting.get("reopt_shaped", False)
@@ -206,12 +218,14 @@ def make_methods(args: argparse.Namespace, workdir: Path) -> dict[str, Any]:
 
 
 def reward_file(workdir: Path, name: str, seed: int) -> Path:
-    """The reward a setting re-optimises: its run's final one, or another run's snapshot."""
+    """The reward a setting re-optimises: its run's final one (or the average of its
+    snapshots), or another run's snapshot."""
     setting = SETTINGS[name]
     if "snapshot_of" in setting:
         source = workdir / setting["snapshot_of"] / f"seed{seed}" / "reward.airl"
         return source if setting["round"] is None else snapshot_path(source, setting["round"])
-    return workdir / name / f"seed{seed}" / "reward.airl"
+    root = workdir / name / f"seed{seed}"
+    return root / ("reward-average.airl" if setting.get("reopt_average") else "reward.airl")
 
 
 def wait_for(path: Path, timeout_s: float = 3 * 3600) -> None:
@@ -245,7 +259,8 @@ def summarize(args: argparse.Namespace, grid: Grid) -> dict[str, Any]:
         snapshots: dict[str, list[dict[str, Any]]] = {}
         for s in seeds:
             for path in sorted((root / f"seed{s}").glob("reward-round*.airl")):
-                snapshots.setdefault(path.stem, []).append(reward_metrics(path, VALIDATION))
+                if int(path.stem.rsplit("round", 1)[1]) % SNAPSHOT_EVERY == 0:  # comparable rows
+                    snapshots.setdefault(path.stem, []).append(reward_metrics(path, VALIDATION))
         summary[name] = {
             "score": float(np.mean([v for vals in per.values() for v in vals])),
             "normalized": per,

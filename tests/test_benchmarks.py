@@ -830,6 +830,8 @@ def test_discriminator_flags_reach_the_runs(
     reward = maze_sweep.reward_file(tmp_path, "raw-r25", 1)
     assert reward == tmp_path / "raw" / "seed1" / "reward-round00025.airl"
     assert maze_sweep.reward_file(tmp_path, "raw", 0) == tmp_path / "raw" / "seed0" / "reward.airl"
+    average = maze_sweep.reward_file(tmp_path, "alpha0.1-average", 0)
+    assert average == tmp_path / "alpha0.1-average" / "seed0" / "reward-average.airl"
 
 
 @pytest.mark.slow
