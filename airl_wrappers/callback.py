@@ -174,7 +174,17 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             code runs after ``learn``, e.g. rl-zoo3's ``callback:`` entries).
         save_reward_every: also write a numbered snapshot every this many rounds (rollouts),
             beside ``save_reward_path`` (see `snapshot_path`): earlier rewards can overfit
-            less, and the authors re-optimised an early one.
+            less, and the authors re-optimised an early one. Snapshots are of the round's
+            own reward model, never the average.
+        average_reward: `save_reward` writes the mean of the reward model's parameters over
+            every round (Polyak–Ruppert averaging), not the last round's; the policy always
+            trains on the current one. The discriminator forgets the early policies'
+            negatives once they leave the replay (Pendulum's final g stops paying less at the
+            bottom than for spinning), and the average keeps them. Chosen in session 33:
+            Pendulum's selection seeds re-optimised by SB3's default TRPO score 0.95 against
+            0.62 for the final reward; the validation mazes 0.950 against 0.956. It needs
+            observation scaling fixed for the run (not ``"running"``, nor ``"auto"`` on a space
+            with unbounded dimensions).
     """
 
     def __init__(
@@ -208,6 +218,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         seed: int | None = None,
         save_reward_path: str | os.PathLike[str] | None = None,
         save_reward_every: int | None = None,
+        average_reward: bool = True,
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose)
@@ -243,6 +254,10 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         self.seed = seed
         self.save_reward_path = save_reward_path
         self.save_reward_every = snapshot_every(save_reward_every, save_reward_path)
+        if not isinstance(average_reward, bool):
+            raise TypeError(f"average_reward must be True or False, got {average_reward!r}")
+        self.average_reward = average_reward
+        self.average_net: RewardNet | None = None
         self.obs_moments: RunningMoments | None = None
         self.replay = RolloutReplay(replay_iterations, replay)  # it names a bad ``replay``
         self.reward_net: RewardNet | GAILNet | None = None
@@ -290,11 +305,12 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         require_finite(list(metrics.values()), f"{round_}: the discriminator's metrics", DIVERGED)
         reward = self.relabel(rows)
         self.n_rounds += 1
+        self._update_average()
         metrics |= self.probe(rows)
         self.log_round(metrics, reward)
         if self.save_reward_every and self.n_rounds % self.save_reward_every == 0:
             assert self.save_reward_path is not None
-            self.save_reward(snapshot_path(self.save_reward_path, self.n_rounds))
+            self.save_reward(snapshot_path(self.save_reward_path, self.n_rounds), live=True)
 
     def _on_training_end(self) -> None:
         if self.save_reward_path is not None:

@@ -108,6 +108,7 @@ class RewardModelSetup:
     g_hidden: tuple[int, ...]
     h_hidden: tuple[int, ...]
     obs_scaling: str
+    average_reward: bool
     disc_lr: float
     disc_weight_decay: float
     disc_grad_penalty: float
@@ -208,6 +209,13 @@ class RewardModelSetup:
         expert_obs = np.concatenate([ep.obs for ep in self.demonstrations.episodes])
         mean, std = initial_scale(self.obs_scaling, self.obs_space, expert_obs)
         if running_dims(self.obs_scaling, self.obs_space) is not None:
+            if self.average_reward and config.kind == "airl":
+                raise ValueError(
+                    f"average_reward=True averages the reward model's parameters over rounds, "
+                    f"and obs_scaling={self.obs_scaling!r} rescales this observation space's "
+                    "unbounded dimensions every round, so no two rounds' weights mean the same "
+                    "thing. Pass average_reward=False, or obs_scaling='bounds' or 'none'"
+                )
             self.obs_moments = RunningMoments(config.obs_dim)
             self.obs_moments.update(expert_obs)
         with torch.random.fork_rng(devices=[]):

@@ -50,6 +50,9 @@ class CallbackState:
     absorbing_log_pi: str
     absorbing_lr_scale: float | str
     recorder: RolloutRecorder  # built at set-up, before a pending state is applied
+    average_reward: bool
+    # The running mean of reward_net's parameters over rounds 1..n_rounds (average_reward).
+    average_net: RewardNet | None
 
     def state_dict(self) -> dict[str, Any]:
         """A snapshot of the reward model, optimizer, replay and sampling state.
@@ -69,6 +72,8 @@ class CallbackState:
         }
         # an episode running across the checkpoint keeps its length
         state["episode_clock"] = self.recorder.clock()
+        if self.average_net is not None:
+            state["average_net"] = self.average_net.state_dict()
         if self.obs_moments is not None:  # tensors: checkpoints load with weights_only
             moments = self.obs_moments.state_dict()
             state["obs_moments"] = {k: torch.as_tensor(v) for k, v in moments.items()}
@@ -94,6 +99,29 @@ class CallbackState:
         if self.obs_moments is not None and "obs_moments" in state:
             moments = state["obs_moments"]
             self.obs_moments.load_state_dict({k: v.numpy() for k, v in moments.items()})
+        self.average_net = None
+        if self.average_reward and self.n_rounds > 0 and isinstance(self.reward_net, RewardNet):
+            if "average_net" not in state:
+                raise ValueError(
+                    f"the checkpoint (after {self.n_rounds} rounds) holds no reward average: it "
+                    "was written with average_reward=False, or before the option existed "
+                    "(session 33). Pass average_reward=False to resume it"
+                )
+            self.average_net = frozen_copy(self.reward_net)
+            self.average_net.load_state_dict(state["average_net"])
+
+    def _update_average(self) -> None:
+        """Fold this round's reward model into `average_net`, the mean over every round so
+        far (Polyak–Ruppert averaging; see `airl_wrappers.reward_average`)."""
+        if not self.average_reward or not isinstance(self.reward_net, RewardNet):
+            return
+        if self.average_net is None:  # round 1
+            self.average_net = frozen_copy(self.reward_net)
+            return
+        with torch.no_grad():
+            pairs = zip(self.average_net.parameters(), self.reward_net.parameters(), strict=True)
+            for mean, live in pairs:
+                mean.add_(live - mean, alpha=1.0 / self.n_rounds)
 
     def _check_absorbing_options(self, state: dict[str, Any], config: RewardNetConfig) -> None:
         """A clear error where the checkpoint's absorbing options are not this run's (the
@@ -121,8 +149,10 @@ class CallbackState:
                 f"has {here[1]!r}: {fix}"
             )
 
-    def save_reward(self, path: str | os.PathLike[str]) -> Path:
-        """Write the frozen reward (g, h, normalisation, spaces, γ) to a safe reward file."""
+    def save_reward(self, path: str | os.PathLike[str], *, live: bool = False) -> Path:
+        """Write the frozen reward (g, h, normalisation, spaces, γ) to a safe reward file:
+        with ``average_reward`` the mean of every round's reward model, else (or with
+        ``live=True``, as the ``save_reward_every`` snapshots are) the current round's."""
         if self.reward_net is None:
             raise RuntimeError("no reward yet: call model.learn(..., callback=this) first")
         if isinstance(self.reward_net, GAILNet):
@@ -137,7 +167,10 @@ class CallbackState:
             "algorithm": type(self.model).__name__,
             "env_id": self.demonstrations.metadata.get("env_id"),
         }
-        return save_reward_file(path, self.reward_net, self.obs_space, self.act_space, extra)
+        net = self.reward_net
+        if self.average_net is not None and not live:
+            net, extra["averaged_rounds"] = self.average_net, self.n_rounds
+        return save_reward_file(path, net, self.obs_space, self.act_space, extra)
 
     def save_checkpoint(self, path: str | os.PathLike[str]) -> Path:
         """Atomically write `state_dict` (tensors only; read back with weights_only)."""
@@ -147,6 +180,14 @@ class CallbackState:
     def load_checkpoint(self, path: str | os.PathLike[str]) -> None:
         data = io.BytesIO(Path(path).read_bytes())
         self.load_state_dict(torch.load(data, weights_only=True, map_location="cpu"))
+
+
+def frozen_copy(net: RewardNet) -> RewardNet:
+    """A copy of ``net`` that no optimizer moves: the reward average's starting point."""
+    copied = copy.deepcopy(net)
+    for p in copied.parameters():
+        p.requires_grad_(False)
+    return copied
 
 
 def snapshot_path(path: str | os.PathLike[str], rounds: int) -> Path:

@@ -6,6 +6,8 @@ that ran before ``benchmarks.imitation`` kept each run's ``reward.airl``.
 
 The checkpoint holds the reward model's weights and configuration (tensors only, read with
 ``weights_only``); the env gives the spaces the file records. GAIL's checkpoints hold no reward.
+Where the run averaged its reward over rounds (``average_reward``, the default since session
+33), the file holds that average, as the run's own ``reward.airl`` would.
 """
 
 from __future__ import annotations
@@ -30,9 +32,11 @@ def reward_from_checkpoint(checkpoint: Path, env_id: str, out: Path) -> Path:
     if config.kind != "airl":
         raise SystemExit(f"{checkpoint} is a {config.kind} run's: its discriminator is no reward")
     net = RewardNet(config)
-    net.load_state_dict(state["reward_net"])
+    averaged = "average_net" in state
+    net.load_state_dict(state["average_net" if averaged else "reward_net"])
     env = gym.make(env_id)
     extra = {"rounds": int(state["n_rounds"]), "env_id": env_id, "checkpoint": checkpoint.name}
+    extra |= {"averaged_rounds": int(state["n_rounds"])} if averaged else {}
     return save_reward_file(out, net, env.observation_space, env.action_space, extra)
 
 

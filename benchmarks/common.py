@@ -93,6 +93,12 @@ def add_common_flags(parser: argparse.ArgumentParser) -> None:
     add("--absorbing-weight", choices=("episode", "horizon"), help="weight of absorbing rows")
     add("--absorbing-log-pi", choices=("zero", "mean"), help="log π of the absorbing action")
     add("--absorbing-lr-scale", type=float, help="r_abs's learning rate over disc_lr")
+    add(
+        "--average-reward",
+        type=on_off,
+        metavar="{on,off}",
+        help="save the mean of every round's reward model (on, the default) or the last (off)",
+    )
     add("--n-steps", type=positive_int, help="TRPO steps per env per update (batch / envs)")
     add(
         "--snapshot-every",
@@ -129,6 +135,7 @@ AIRL_FLAGS = (
     "absorbing_weight",
     "absorbing_log_pi",
     "absorbing_lr_scale",
+    "average_reward",
 )
 
 
@@ -209,6 +216,13 @@ def package_defaults() -> dict[str, Any]:
     skip = {"demonstrations", "seed", "save_reward_path", "save_reward_every", "verbose"}
     params = inspect.signature(AIRLCallback.__init__).parameters.values()
     return {p.name: p.default for p in params if p.name not in skip and p.default is not p.empty}
+
+
+def on_off(text: str) -> bool:
+    """argparse type: ``on`` or ``off``."""
+    if text not in ("on", "off"):
+        raise argparse.ArgumentTypeError(f"expected on or off, got {text!r}")
+    return text == "on"
 
 
 def disc_updates(text: str) -> int | str:

@@ -182,12 +182,19 @@ def code_version() -> str:
     return commit + ("-dirty" if dirty else "")
 
 
+# Options added with a default that is not the behaviour before them, and the value that
+# behaviour is: a run recorded before the option existed ran with it so.
+BEHAVED_AS = {"average_reward": False}  # session 33: the reward file held the last round's
+
+
 def changed_defaults(recorded: Mapping[str, Any] | None, current: Mapping[str, Any]) -> str:
     """``name: old -> new`` for each default the two share that differs; "" where none does,
     or where the run predates this record (its code note above is all that can be said). An
-    option added or removed since is left out: new options default to the old behaviour."""
+    option added or removed since is left out (a new option defaults to the old behaviour),
+    except those of `BEHAVED_AS`, which count as what the old code did."""
     if recorded is None:
         return ""
+    recorded = {**BEHAVED_AS, **recorded}
     shared = sorted(set(recorded) & set(current))
     return ", ".join(
         f"{n}: {recorded[n]!r} -> {current[n]!r}" for n in shared if recorded[n] != current[n]

@@ -509,6 +509,11 @@ def test_grid_names_the_package_defaults_a_skipped_run_was_made_at(
     # A run recorded before defaults were kept, or added by hand to regrid, has none.
     assert changed_defaults(None, grid.defaults) == ""
     assert changed_defaults({"a": 1, "b": [32]}, {"b": [64], "c": 2}) == "b: [32] -> [64]"
+    # a run recorded before average_reward existed saved the last round's reward
+    assert changed_defaults({"b": 1}, {"b": 1, "average_reward": True}) == (
+        "average_reward: False -> True"
+    )
+    assert changed_defaults({"b": 1}, {"b": 1, "average_reward": False}) == ""
 
 
 def test_maze_figure_draws_a_state_only_reward_and_refuses_others(

@@ -18,6 +18,7 @@ from airl_wrappers import (
     AIRLCallback,
     Demonstrations,
     Episode,
+    average_rewards,
     collect_demonstrations,
     load_reward,
     snapshot_path,
@@ -27,6 +28,7 @@ from airl_wrappers.discriminator import Batch
 from airl_wrappers.errors import HORIZON_MESSAGE, NonFiniteError, VariableHorizonWarning
 from airl_wrappers.metrics import pearson
 from airl_wrappers.policy_density import clipped_gaussian_log_prob
+from airl_wrappers.reward_file import read_reward_file
 from airl_wrappers.reward_net import RewardNet
 from tests.test_callback import learn
 
@@ -195,6 +197,66 @@ def test_snapshots_appear_at_their_rounds_and_hold_that_rounds_reward(
         AIRLCallback(pendulum_demos, save_reward_every=2)
 
 
+def test_the_saved_reward_is_the_mean_of_every_rounds_model(
+    pendulum_demos: Demonstrations, tmp_path: Any
+) -> None:
+    path = tmp_path / "reward.airl"
+    kwargs: dict[str, Any] = {"seed": 0, "disc_batch_size": 16, "save_reward_every": 1}
+    airl = AIRLCallback(pendulum_demos, save_reward_path=path, **kwargs)
+    probe = learn(pendulum_trpo(), airl, rollouts=3)
+    nets = [{k: v.numpy() for k, v in snap["net"].items()} for snap in probe.snapshots]
+    saved = read_reward_file(path)[1]
+    for name, tensor in saved.items():  # (θ₁ + θ₂ + θ₃) / 3, parameter by parameter
+        mean = np.mean([n[name] for n in nets], 0)
+        np.testing.assert_allclose(tensor, mean, rtol=1e-5, atol=1e-7)
+    assert not np.allclose(saved["g_net.0.weight"], nets[-1]["g_net.0.weight"])
+    assert load_reward(path).metadata["extra"]["averaged_rounds"] == 3
+    for rounds in (1, 2, 3):  # the snapshots stay each round's own model
+        snapshot = read_reward_file(snapshot_path(path, rounds))[1]
+        for name, tensor in snapshot.items():
+            np.testing.assert_array_equal(tensor, nets[rounds - 1][name])
+    # the same as averaging the snapshots afterwards
+    posthoc = average_rewards([snapshot_path(path, r) for r in (1, 2, 3)], tmp_path / "mean.airl")
+    obs = np.random.default_rng(0).uniform(-1, 1, size=(50, 3)).astype(np.float32)
+    np.testing.assert_allclose(load_reward(posthoc).g(obs), load_reward(path).g(obs), rtol=1e-5)
+    # average_reward=False: the last round's own model
+    kwargs |= {"save_reward_every": None, "average_reward": False}
+    last = AIRLCallback(pendulum_demos, **kwargs)
+    probe = learn(pendulum_trpo(), last, rollouts=3)
+    last.save_reward(tmp_path / "last.airl")
+    for name, tensor in read_reward_file(tmp_path / "last.airl")[1].items():
+        np.testing.assert_array_equal(tensor, probe.snapshots[-1]["net"][name].numpy())
+
+
+def test_the_reward_average_resumes_and_refuses_what_it_cannot_average(
+    pendulum_demos: Demonstrations,
+) -> None:
+    model = pendulum_trpo()
+    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16)
+    learn(model, airl, rollouts=2)
+    state = airl.state_dict()
+    resumed = AIRLCallback(pendulum_demos)
+    resumed.load_state_dict(state)
+    resumed.init_callback(model)
+    assert resumed.average_net is not None and airl.average_net is not None
+    for a, b in zip(resumed.average_net.parameters(), airl.average_net.parameters(), strict=True):
+        assert torch.equal(a, b)
+    del state["average_net"]  # a checkpoint written before the option existed
+    old = AIRLCallback(pendulum_demos)
+    old.load_state_dict(state)
+    with pytest.raises(ValueError, match="holds no reward average.*average_reward=False"):
+        old.init_callback(model)
+    fine = AIRLCallback(pendulum_demos, average_reward=False)
+    fine.load_state_dict(state)
+    fine.init_callback(model)
+    assert fine.average_net is None
+    running = AIRLCallback(pendulum_demos, obs_scaling="running")
+    with pytest.raises(ValueError, match="obs_scaling='running' rescales.*average_reward=False"):
+        running.init_callback(pendulum_trpo())
+    with pytest.raises(TypeError, match="average_reward must be True or False, got 'yes'"):
+        AIRLCallback(pendulum_demos, average_reward="yes")  # type: ignore[arg-type]
+
+
 def test_overfitting_probes_are_logged(pendulum_demos: Demonstrations) -> None:
     airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16)
     snap = learn(pendulum_trpo(), airl).snapshots[0]
@@ -212,14 +274,15 @@ def test_running_scaling_tracks_expert_and_policy_and_resumes(
     pendulum_demos: Demonstrations,
 ) -> None:
     model = pendulum_trpo()
-    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, obs_scaling="running")
+    kwargs: dict[str, Any] = {"obs_scaling": "running", "average_reward": False}
+    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, **kwargs)
     probe = learn(model, airl, rollouts=2)
     expert = np.concatenate([ep.obs for ep in pendulum_demos.episodes])
     seen = np.concatenate([expert, *(s["obs"].reshape(-1, 3) for s in probe.snapshots)])
     assert isinstance(airl.reward_net, RewardNet)
     np.testing.assert_allclose(airl.reward_net.obs_mean.numpy(), seen.mean(0), rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(airl.reward_net.obs_std.numpy(), seen.std(0), rtol=1e-5)
-    resumed = AIRLCallback(pendulum_demos, obs_scaling="running")
+    resumed = AIRLCallback(pendulum_demos, **kwargs)
     resumed.load_state_dict(airl.state_dict())
     resumed.init_callback(model)
     assert resumed.obs_moments is not None and resumed.obs_moments.count == len(seen)
@@ -238,7 +301,9 @@ def test_auto_scaling_keeps_the_bounds_and_tracks_the_unbounded_dims(
         return gym.wrappers.TransformObservation(gym.make("Pendulum-v1"), lambda o: o, space)
 
     model = TRPO("MlpPolicy", make_vec_env(make, seed=0), n_steps=64, batch_size=64, seed=0)
-    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, obs_scaling="auto")
+    airl = AIRLCallback(
+        pendulum_demos, seed=0, disc_batch_size=16, obs_scaling="auto", average_reward=False
+    )
     probe = learn(model, airl, rollouts=2)
     expert = np.concatenate([ep.obs for ep in pendulum_demos.episodes])
     seen = np.concatenate([expert, *(s["obs"].reshape(-1, 3) for s in probe.snapshots)])
@@ -272,7 +337,9 @@ def test_shrink_scaling_keeps_a_narrow_unbounded_dim_at_its_own_units(
     ]
     demos = Demonstrations(narrow, pendulum_demos.metadata)
     model = TRPO("MlpPolicy", make_vec_env(make, seed=0), n_steps=64, batch_size=64, seed=0)
-    airl = AIRLCallback(demos, seed=0, disc_batch_size=16, obs_scaling="shrink")
+    airl = AIRLCallback(
+        demos, seed=0, disc_batch_size=16, obs_scaling="shrink", average_reward=False
+    )
     probe = learn(model, airl, rollouts=2)
     expert = np.concatenate([ep.obs for ep in narrow])
     seen = np.concatenate([expert, *(s["obs"].reshape(-1, 3) for s in probe.snapshots)])

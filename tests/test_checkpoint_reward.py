@@ -30,5 +30,15 @@ def test_checkpoint_gives_the_reward_the_run_saved(tmp_path: Path) -> None:
     obs = np.random.default_rng(0).uniform(-1, 1, (50, 3)).astype(np.float32)
     np.testing.assert_array_equal(rebuilt.g(obs), saved.g(obs))
     np.testing.assert_array_equal(rebuilt.h(obs), saved.h(obs))
+    assert rebuilt.metadata["extra"]["averaged_rounds"] == 2  # the average, as the run saved
+    # a run without the average: the last round's model, as that run saved
+    airl = {"demonstrations": str(demos_path("Pendulum-v1")), "average_reward": False}
+    airl |= {"save_reward_path": str(tmp_path / "last.airl")}
+    phase = Phase("Pendulum-v1", 512, 1, trpo, normalize=False, airl=airl, progress=False)
+    train_phase(tmp_path / "last", phase, seed=0)
+    main([str(tmp_path / "last" / "airl-512.pt"), "--env", "Pendulum-v1", "--out", str(out)])
+    rebuilt, saved = load_reward(out), load_reward(tmp_path / "last.airl")
+    np.testing.assert_array_equal(rebuilt.g(obs), saved.g(obs))
+    assert "averaged_rounds" not in rebuilt.metadata["extra"]
     with pytest.raises(SystemExit, match="gail run's: its discriminator is no reward"):
         main([str(tmp_path / "gail" / "airl-512.pt"), "--env", "Pendulum-v1", "--out", str(out)])
