@@ -177,14 +177,11 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             less, and the authors re-optimised an early one. Snapshots are of the round's
             own reward model, never the average.
         average_reward: `save_reward` writes the mean of the reward model's parameters over
-            every round (Polyak–Ruppert averaging), not the last round's; the policy always
-            trains on the current one. The discriminator forgets the early policies'
-            negatives once they leave the replay (Pendulum's final g stops paying less at the
-            bottom than for spinning), and the average keeps them. Chosen in session 33:
-            Pendulum's selection seeds re-optimised by SB3's default TRPO score 0.95 against
-            0.62 for the final reward; the validation mazes 0.950 against 0.956. It needs
-            observation scaling fixed for the run (not ``"running"``, nor ``"auto"`` on a space
-            with unbounded dimensions).
+            every round (Polyak–Ruppert), not the last round's; the policy always trains on the
+            current one. The discriminator forgets the early negatives once they leave the
+            replay, and the average keeps them. Chosen in session 33 (docs/api.md gives the
+            numbers). Needs observation scaling fixed for the run (not ``"running"``, nor
+            ``"auto"``/``"shrink"`` on unbounded dimensions).
     """
 
     def __init__(

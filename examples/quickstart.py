@@ -139,9 +139,10 @@ def main() -> None:
     if scores["re-optimised on learned reward"] < 0.9:
         # Say plainly what the numbers mean rather than leave a user to find it in the FAQ.
         print(
-            "  The fresh learner did not reach the expert on this reward. A fresh TRPO often "
-            "stalls on\n  Pendulum rewards (2 of 5 seeds measured reached 0.9); SB3's default "
-            "SAC re-optimised\n  all five, in 20k steps (docs/faq.md). Try:\n"
+            "  The fresh learner did not reach the expert on this reward. A fresh TRPO can "
+            "stall on\n  Pendulum rewards (4 of 5 seeds measured reached 0.9); SB3's default "
+            "SAC re-optimised\n  every reward it was tried on, in 20k steps (docs/faq.md). "
+            "Try:\n"
             f"  airl-wrappers transfer {reward_path} {ENV_ID} --algo sac --steps 20000 "
             f"--out {args.out / 'sac'}"
         )
