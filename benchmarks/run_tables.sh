@@ -99,3 +99,15 @@ RUN_OUT="$OUT/session31/ant_R4" run benchmarks.transfer $ANT \
   --scale-from "$OUT/session25/transfer_ant"
 RUN_OUT="$OUT/session29" run benchmarks.transfer $ANT --methods gail oracle random \
   --gail-steps 2000000 --scale-from "$OUT/session25/transfer_ant"
+# Table 1's ant state-only row since session 33: round 15 (150k AIRL steps), which the snapshot
+# rule chose on the rear validation ant (session 32), scored once on the disabled ant.
+RUN_OUT="$OUT/session32/ant_R15" run benchmarks.transfer ${ANT/--steps 40000/--steps 150000} \
+  --methods airl_state_only --scale-from "$OUT/session25/transfer_ant"
+# Table 1's maze state-only row since session 33: the package defaults with the reward averaged
+# over every round (average_reward=True), scored once on the test maze on session 8's scale.
+RUN_OUT="$OUT/session33/maze_average" run benchmarks.transfer --task pointmaze --seeds 5 \
+  --methods airl_state_only --policy-reward g --entropy-weight 0.1 --obs-scaling bounds \
+  --disc-grad-penalty 0.001 --scale-from "$OUT/maze_defaults/transfer_pointmaze"
+# Every grid above the maze line saved the last round's reward: average_reward did not exist
+# before session 33. A rerun skips their finished runs (and names them STALE); one that starts
+# a run afresh saves the averaged reward unless --average-reward off is added to its line.

@@ -96,8 +96,17 @@ CURRENT = {
 
 # Rows a current column takes from a grid of their own, on the same scale (that grid took the
 # column's oracle and random runs with --scale-from). The ant's GAIL policy gets 2M steps of its
-# own (session 29), where the column's grid trains for 40k steps, an AIRL reward snapshot's.
-ROWS_FROM = {"transfer_ant": {"gail": "session29/transfer_ant"}}
+# own (session 29), where the column's grid trains for 40k steps, an AIRL reward snapshot's; its
+# state-only row is the snapshot the rule chose on the rear validation ant (round 15, session
+# 32). The maze's state-only row is the package defaults' again after `average_reward` became
+# one (session 33).
+ROWS_FROM = {
+    "transfer_ant": {
+        "gail": "session29/transfer_ant",
+        "airl_state_only": "session32/ant_R15/transfer_ant",
+    },
+    "transfer_pointmaze": {"airl_state_only": "session33/maze_average/transfer_pointmaze"},
+}
 
 
 def _load(directory: Path, name: str, current: bool) -> tuple[dict[str, Any], str]:

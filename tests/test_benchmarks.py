@@ -589,7 +589,9 @@ def test_tables_put_our_summary_beside_the_papers_numbers(tmp_path: Path) -> Non
     text = tables.render(tmp_path)
     assert "| GAIL, policy transfer | -27.00 ± 10.00" in text  # the current run
     # Each table names the file every column came from, or that it has none yet.
-    assert "pointmaze: `maze_defaults/transfer_pointmaze.json`; ant: none yet." in text
+    maze_row = "its airl_state_only row from `session33/maze_average/transfer_pointmaze.json`"
+    assert f"pointmaze: `maze_defaults/transfer_pointmaze.json`, {maze_row} (not" in text
+    assert "; ant: none yet." in text
     assert "Pendulum-v1: `imitation_Pendulum-v1.json`; Ant-v5: none yet" in text
     # A row from a grid of its own replaces the column's, and says where it came from.
     ant_current = tables.CURRENT["transfer_ant"]
