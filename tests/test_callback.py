@@ -68,6 +68,13 @@ def learn(model: Any, airl: AIRLCallback, rollouts: int = 1) -> Probe:
     return probe
 
 
+def assert_same_parameters(a: torch.nn.Module | None, b: torch.nn.Module | None) -> None:
+    """Every parameter of the two modules is equal, bit for bit."""
+    assert a is not None and b is not None
+    for x, y in zip(a.parameters(), b.parameters(), strict=True):
+        assert torch.equal(x, y)
+
+
 def gae(
     rewards: np.ndarray,
     values: np.ndarray,
@@ -299,9 +306,7 @@ def test_checkpoint_file_round_trip(pendulum_demos: Demonstrations, tmp_path: An
     other = AIRLCallback(pendulum_demos)
     other.load_checkpoint(path)
     other.init_callback(model)
-    assert other.reward_net is not None and airl.reward_net is not None
-    for a, b in zip(airl.reward_net.parameters(), other.reward_net.parameters(), strict=True):
-        assert torch.equal(a, b)
+    assert_same_parameters(airl.reward_net, other.reward_net)
     assert len(other.replay) == len(airl.replay) == 64
 
 

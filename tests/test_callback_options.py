@@ -30,7 +30,7 @@ from airl_wrappers.metrics import pearson
 from airl_wrappers.policy_density import clipped_gaussian_log_prob
 from airl_wrappers.reward_file import read_reward_file
 from airl_wrappers.reward_net import RewardNet
-from tests.test_callback import learn
+from tests.test_callback import assert_same_parameters, learn
 
 
 def pendulum_trpo(n_envs: int = 1, n_steps: int = 64, **policy: Any) -> TRPO:
@@ -235,21 +235,18 @@ def test_the_reward_average_resumes_and_refuses_what_it_cannot_average(
     airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16)
     learn(model, airl, rollouts=2)
     state = airl.state_dict()
-    resumed = AIRLCallback(pendulum_demos)
-    resumed.load_state_dict(state)
-    resumed.init_callback(model)
-    assert resumed.average_net is not None and airl.average_net is not None
-    for a, b in zip(resumed.average_net.parameters(), airl.average_net.parameters(), strict=True):
-        assert torch.equal(a, b)
+
+    def resume(**kwargs: Any) -> AIRLCallback:
+        resumed = AIRLCallback(pendulum_demos, **kwargs)
+        resumed.load_state_dict(state)
+        resumed.init_callback(model)
+        return resumed
+
+    assert_same_parameters(resume().average_net, airl.average_net)
     del state["average_net"]  # a checkpoint written before the option existed
-    old = AIRLCallback(pendulum_demos)
-    old.load_state_dict(state)
     with pytest.raises(ValueError, match="holds no reward average.*average_reward=False"):
-        old.init_callback(model)
-    fine = AIRLCallback(pendulum_demos, average_reward=False)
-    fine.load_state_dict(state)
-    fine.init_callback(model)
-    assert fine.average_net is None
+        resume()
+    assert resume(average_reward=False).average_net is None
     running = AIRLCallback(pendulum_demos, obs_scaling="running")
     with pytest.raises(ValueError, match="obs_scaling='running' rescales.*average_reward=False"):
         running.init_callback(pendulum_trpo())
