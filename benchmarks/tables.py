@@ -98,14 +98,17 @@ CURRENT = {
 # column's oracle and random runs with --scale-from). The ant's GAIL policy gets 2M steps of its
 # own (session 29), where the column's grid trains for 40k steps, an AIRL reward snapshot's; its
 # state-only row is the snapshot the rule chose on the rear validation ant (round 15, session
-# 32). The maze's state-only row is the package defaults' again after `average_reward` became
-# one (session 33).
+# 32). The maze's AIRL rows are the package defaults' again after `average_reward` became one
+# (session 33).
 ROWS_FROM = {
     "transfer_ant": {
         "gail": "session29/transfer_ant",
         "airl_state_only": "session32/ant_R15/transfer_ant",
     },
-    "transfer_pointmaze": {"airl_state_only": "session33/maze_average/transfer_pointmaze"},
+    "transfer_pointmaze": {
+        "airl_state_only": "session33/maze_average/transfer_pointmaze",
+        "airl_state_action": "session33/maze_average_sa/transfer_pointmaze",
+    },
 }
 
 
