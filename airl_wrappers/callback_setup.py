@@ -122,6 +122,7 @@ class RewardModelSetup:
     recorder: RolloutRecorder
     _apply_state: Callable[[dict[str, Any]], None]  # CallbackState's
     _check_absorbing_options: Callable[[dict[str, Any], RewardNetConfig], None]  # its too
+    _check_average: Callable[[dict[str, Any], RewardNetConfig], None]
     absorbing_weight: str
     time_limit: int | None
     expert: Rollout
@@ -155,6 +156,7 @@ class RewardModelSetup:
             )
             if pending:  # refused before anything is built, so a retry starts clean
                 self._check_absorbing_options(pending, config)
+                self._check_average(pending, config)
             self._build(config)
         assert self.reward_net is not None
         self.expert = self._expert_rows()
@@ -214,7 +216,8 @@ class RewardModelSetup:
                     f"average_reward=True averages the reward model's parameters over rounds, "
                     f"and obs_scaling={self.obs_scaling!r} rescales this observation space's "
                     "unbounded dimensions every round, so no two rounds' weights mean the same "
-                    "thing. Pass average_reward=False, or obs_scaling='bounds' or 'none'"
+                    "thing. Pass average_reward=False, or a fixed scaling: obs_scaling='expert' "
+                    "(the demonstrations' statistics), 'bounds' or 'none'"
                 )
             self.obs_moments = RunningMoments(config.obs_dim)
             self.obs_moments.update(expert_obs)

@@ -100,15 +100,21 @@ class CallbackState:
             moments = state["obs_moments"]
             self.obs_moments.load_state_dict({k: v.numpy() for k, v in moments.items()})
         self.average_net = None
-        if self.average_reward and self.n_rounds > 0 and isinstance(self.reward_net, RewardNet):
-            if "average_net" not in state:
-                raise ValueError(
-                    f"the checkpoint (after {self.n_rounds} rounds) holds no reward average: it "
-                    "was written with average_reward=False, or before the option existed "
-                    "(session 33). Pass average_reward=False to resume it"
-                )
+        if self.average_reward and isinstance(self.reward_net, RewardNet) and self.n_rounds > 0:
+            self._check_average(state, self.reward_net.config)
             self.average_net = frozen_copy(self.reward_net)
             self.average_net.load_state_dict(state["average_net"])
+
+    def _check_average(self, state: dict[str, Any], config: RewardNetConfig) -> None:
+        """A clear error, before anything is built, where a checkpoint that ``average_reward``
+        needs an average from holds none."""
+        rounds = int(state["n_rounds"])
+        if self.average_reward and config.kind == "airl" and rounds and "average_net" not in state:
+            raise ValueError(
+                f"the checkpoint (after {rounds} rounds) holds no reward average: it was "
+                "written with average_reward=False, or before the option existed (session "
+                "33). Pass average_reward=False to resume it"
+            )
 
     def _update_average(self) -> None:
         """Fold this round's reward model into `average_net`, the mean over every round so

@@ -187,8 +187,9 @@ def add_reopt_round(parser: argparse.ArgumentParser) -> None:
     which.add_argument(
         "--reopt-average",
         action="store_true",
-        help="re-optimise the uniform parameter average of every snapshot that "
-        "--snapshot-every saved (airl_wrappers.average_rewards), not the final reward",
+        help="re-optimise the uniform parameter average of the snapshots that --snapshot-every "
+        "saved (airl_wrappers.average_rewards; every round with --snapshot-every 1, as "
+        "average_reward=True does in the run), not the final reward",
     )
 
 
@@ -207,6 +208,11 @@ def reopt_reward(args: argparse.Namespace, reward: Path) -> Path:
         return snapshot_path(reward, args.reopt_round)
     if args.reopt_average:
         snapshots = sorted(reward.parent.glob(f"{reward.stem}-round*{reward.suffix}"))
+        if not snapshots:
+            raise SystemExit(
+                f"--reopt-average: no {reward.stem}-round*{reward.suffix} snapshots in "
+                f"{reward.parent}; the AIRL phase must run with --snapshot-every"
+            )
         return average_rewards(snapshots, reward.with_name(f"{reward.stem}-average{reward.suffix}"))
     return reward
 

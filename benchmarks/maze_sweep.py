@@ -69,6 +69,9 @@ BASE: dict[str, Any] = {
     "disc_grad_penalty": 0.0,
     "replay_current_share": None,
     "log_pi": "sampled",
+    # Every setting here re-optimised the last round's reward (the option came in session 33);
+    # "alpha0.1-average" averages its snapshots afterwards, which is what average_reward does.
+    "average_reward": False,
 }
 RAW = {"obs_scaling": "none"}
 CHOSEN = RAW | {"disc_grad_penalty": 0.001}  # the setting chosen on these mazes

@@ -103,11 +103,15 @@ RUN_OUT="$OUT/session29" run benchmarks.transfer $ANT --methods gail oracle rand
 # rule chose on the rear validation ant (session 32), scored once on the disabled ant.
 RUN_OUT="$OUT/session32/ant_R15" run benchmarks.transfer ${ANT/--steps 40000/--steps 150000} \
   --methods airl_state_only --scale-from "$OUT/session25/transfer_ant"
+# Every grid above this line saved the last round's reward: average_reward did not exist
+# before session 33. A rerun skips their finished runs (and names them STALE); one that starts
+# a run afresh saves the averaged reward unless --average-reward off is added to its line.
 # Table 1's maze state-only row since session 33: the package defaults with the reward averaged
 # over every round (average_reward=True), scored once on the test maze on session 8's scale.
 RUN_OUT="$OUT/session33/maze_average" run benchmarks.transfer --task pointmaze --seeds 5 \
   --methods airl_state_only --policy-reward g --entropy-weight 0.1 --obs-scaling bounds \
   --disc-grad-penalty 0.001 --scale-from "$OUT/maze_defaults/transfer_pointmaze"
-# Every grid above the maze line saved the last round's reward: average_reward did not exist
-# before session 33. A rerun skips their finished runs (and names them STALE); one that starts
-# a run afresh saves the averaged reward unless --average-reward off is added to its line.
+# ...and its state-action row, at the same default and scale (session 33).
+RUN_OUT="$OUT/session33/maze_average_sa" run benchmarks.transfer --task pointmaze --seeds 5 \
+  --methods airl_state_action --policy-reward g --entropy-weight 0.1 --obs-scaling bounds \
+  --disc-grad-penalty 0.001 --scale-from "$OUT/maze_defaults/transfer_pointmaze"

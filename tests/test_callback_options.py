@@ -250,6 +250,23 @@ def test_the_reward_average_resumes_and_refuses_what_it_cannot_average(
     running = AIRLCallback(pendulum_demos, obs_scaling="running")
     with pytest.raises(ValueError, match="obs_scaling='running' rescales.*average_reward=False"):
         running.init_callback(pendulum_trpo())
+    # the refusal comes before anything is built: the same callback resumes once told how
+    old = AIRLCallback(pendulum_demos)
+    old.load_state_dict(state)
+    with pytest.raises(ValueError, match="holds no reward average"):
+        old.init_callback(model)
+    assert old.reward_net is None
+    # "auto" tracks running statistics only on unbounded dimensions, and is refused there
+    space = gym.spaces.Box(
+        np.array([-1, -1, -np.inf], np.float32), np.array([1, 1, np.inf], np.float32)
+    )
+    unbounded = make_vec_env(
+        lambda: gym.wrappers.TransformObservation(gym.make("Pendulum-v1"), lambda o: o, space)
+    )
+    auto = AIRLCallback(pendulum_demos, obs_scaling="auto")
+    with pytest.raises(ValueError, match="obs_scaling='auto' rescales.*'expert'"):
+        auto.init_callback(TRPO("MlpPolicy", unbounded, n_steps=64, batch_size=64))
+    AIRLCallback(pendulum_demos, obs_scaling="auto").init_callback(pendulum_trpo())  # bounded
     with pytest.raises(TypeError, match="average_reward must be True or False, got 'yes'"):
         AIRLCallback(pendulum_demos, average_reward="yes")  # type: ignore[arg-type]
 

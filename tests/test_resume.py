@@ -199,6 +199,7 @@ def test_resumed_run_equals_the_uninterrupted_run(runs: Runs) -> None:
         assert_round_equal(runs.resumed, runs.full, round_)
     state = read_torch(runs.resumed / f"airl-{end:03d}.ckpt")
     assert state["n_rounds"] == end
+    assert "average_net" in state  # the reward average resumed too, and equals the full run's
     assert int(state["optimizer"]["state"][0]["step"]) == 4 * end  # disc_updates per round
     assert model_state(runs.resumed / f"model-{end:03d}.zip")["num_timesteps"] == 64 * end
 
