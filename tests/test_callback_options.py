@@ -267,6 +267,10 @@ def test_the_reward_average_resumes_and_refuses_what_it_cannot_average(
     with pytest.raises(ValueError, match="obs_scaling='auto' rescales.*'expert'"):
         auto.init_callback(TRPO("MlpPolicy", unbounded, n_steps=64, batch_size=64))
     AIRLCallback(pendulum_demos, obs_scaling="auto").init_callback(pendulum_trpo())  # bounded
+    # GAIL saves no reward, so it has no average to refuse running statistics for
+    gail = AIRLCallback(pendulum_demos, discriminator="gail", obs_scaling="running")
+    learn(pendulum_trpo(), gail)
+    assert gail.average_net is None and gail.obs_moments is not None
     with pytest.raises(TypeError, match="average_reward must be True or False, got 'yes'"):
         AIRLCallback(pendulum_demos, average_reward="yes")  # type: ignore[arg-type]
 
