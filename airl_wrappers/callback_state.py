@@ -89,6 +89,7 @@ class CallbackState:
 
     def _apply_state(self, state: dict[str, Any]) -> None:
         assert self.reward_net is not None and self.trainer is not None
+        self._check_average(state, self.reward_net.config)  # before anything is loaded
         self.reward_net.load_state_dict(state["reward_net"])
         self.trainer.optimizer.load_state_dict(state["optimizer"])
         self.replay.load_state_dict(state["replay"])
@@ -101,7 +102,6 @@ class CallbackState:
             self.obs_moments.load_state_dict({k: v.numpy() for k, v in moments.items()})
         self.average_net = None
         if self.average_reward and isinstance(self.reward_net, RewardNet) and self.n_rounds > 0:
-            self._check_average(state, self.reward_net.config)
             self.average_net = frozen_copy(self.reward_net)
             self.average_net.load_state_dict(state["average_net"])
 
@@ -190,10 +190,7 @@ class CallbackState:
 
 def frozen_copy(net: RewardNet) -> RewardNet:
     """A copy of ``net`` that no optimizer moves: the reward average's starting point."""
-    copied = copy.deepcopy(net)
-    for p in copied.parameters():
-        p.requires_grad_(False)
-    return copied
+    return copy.deepcopy(net).requires_grad_(False)
 
 
 def snapshot_path(path: str | os.PathLike[str], rounds: int) -> Path:

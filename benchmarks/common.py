@@ -206,15 +206,19 @@ def reopt_reward(args: argparse.Namespace, reward: Path) -> Path:
     ``--reopt-average``) ``reward-average.airl`` beside it, the mean of every snapshot."""
     if args.reopt_round:
         return snapshot_path(reward, args.reopt_round)
-    if args.reopt_average:
-        snapshots = sorted(reward.parent.glob(f"{reward.stem}-round*{reward.suffix}"))
-        if not snapshots:
-            raise SystemExit(
-                f"--reopt-average: no {reward.stem}-round*{reward.suffix} snapshots in "
-                f"{reward.parent}; the AIRL phase must run with --snapshot-every"
-            )
-        return average_rewards(snapshots, reward.with_name(f"{reward.stem}-average{reward.suffix}"))
-    return reward
+    return average_of_snapshots(reward) if args.reopt_average else reward
+
+
+def average_of_snapshots(reward: Path) -> Path:
+    """``reward-average.airl`` beside ``reward``: the parameter mean of its run's snapshots
+    (``reward-round*.airl``, see `airl_wrappers.average_rewards`)."""
+    snapshots = sorted(reward.parent.glob(f"{reward.stem}-round*{reward.suffix}"))
+    if not snapshots:
+        raise SystemExit(
+            f"--reopt-average: no {reward.stem}-round*{reward.suffix} snapshots in "
+            f"{reward.parent}; the AIRL phase must run with --snapshot-every"
+        )
+    return average_rewards(snapshots, reward.with_name(f"{reward.stem}-average{reward.suffix}"))
 
 
 def package_defaults() -> dict[str, Any]:

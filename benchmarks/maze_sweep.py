@@ -39,9 +39,9 @@ import numpy as np
 import torch
 
 import airl_wrappers.envs  # noqa: F401  (registers the mazes)
-from airl_wrappers import average_rewards, snapshot_path
+from airl_wrappers import snapshot_path
 from airl_wrappers.data import demos_path
-from benchmarks.common import Record, positive_int, write_json
+from benchmarks.common import Record, average_of_snapshots, positive_int, write_json
 from benchmarks.entropy_bonus import EntropyBonus
 from benchmarks.grid import NO_AIRL, Grid
 from benchmarks.maze_metrics import reward_metrics
@@ -184,7 +184,7 @@ def make_methods(args: argparse.Namespace, workdir: Path) -> dict[str, Any]:
                 phase = Phase(TRAIN, args.steps, airl=kwargs, **common)
                 policy = train_phase(root / "irl", phase, seed)
                 if setting.get("reopt_average"):
-                    average_rewards(sorted(root.glob("reward-round*.airl")), reward)
+                    average_of_snapshots(final)  # writes `reward`, reward-average.airl
             returns = {}
             for maze, env_id in VALIDATION.items():
                 shaped = setting.get("reopt_shaped", False)
