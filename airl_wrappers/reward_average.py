@@ -51,7 +51,8 @@ def average_rewards(
             f"positive sum; got {weights!r}"
         )
     first_meta, first = read_reward_file(files[0])
-    total = {name: w[0] * t.astype(np.float64) for name, t in first.items()}
+    learned = [name for name in first if name not in _SCALING]
+    total = {name: w[0] * first[name].astype(np.float64) for name in learned}
     meta = first_meta
     for path, weight in zip(files[1:], w[1:], strict=True):
         meta, tensors = read_reward_file(path)
@@ -71,8 +72,8 @@ def average_rewards(
                     "meaning. Average the snapshots of a run whose scaling is fixed (any "
                     "obs_scaling but 'running')."
                 )
-        for name, t in tensors.items():
-            total[name] += weight * t.astype(np.float64)
+        for name in learned:
+            total[name] += weight * tensors[name].astype(np.float64)
     # np.asarray: a 0-d tensor (the absorbing logit) divides to a numpy scalar, not an array
     mean = {name: np.asarray(t / w.sum(), first[name].dtype) for name, t in total.items()}
     mean |= {name: first[name] for name in _SCALING}

@@ -15,7 +15,7 @@ from stable_baselines3 import A2C, PPO, SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 from torch import nn
 
-from airl_wrappers import AIRLCallback, average_rewards, snapshot_path
+from airl_wrappers import AIRLCallback, average_rewards, load_reward, snapshot_path
 from airl_wrappers.atomic import atomic_write_bytes
 from airl_wrappers.cli_parser import positive_int
 from airl_wrappers.obs_scaling import OBS_SCALINGS
@@ -211,13 +211,30 @@ def reopt_reward(args: argparse.Namespace, reward: Path) -> Path:
 
 def average_of_snapshots(reward: Path) -> Path:
     """``reward-average.airl`` beside ``reward``: the parameter mean of its run's snapshots
-    (``reward-round*.airl``, see `airl_wrappers.average_rewards`)."""
-    snapshots = sorted(reward.parent.glob(f"{reward.stem}-round*{reward.suffix}"))
-    if not snapshots:
+    (``reward-round*.airl``, see `airl_wrappers.average_rewards`).
+
+    A folder reused by a longer or differently-snapshotted run keeps that run's files, so the
+    snapshots must be exactly rounds k, 2k, ... up to the rounds ``reward`` records."""
+    found = {
+        int(path.stem.rsplit("-round", 1)[1]): path
+        for path in reward.parent.glob(f"{reward.stem}-round*{reward.suffix}")
+    }
+    if not found:
         raise SystemExit(
             f"--reopt-average: no {reward.stem}-round*{reward.suffix} snapshots in "
             f"{reward.parent}; the AIRL phase must run with --snapshot-every"
         )
+    every = min(found)
+    rounds = load_reward(reward).metadata["extra"].get("rounds", max(found))
+    expected = set(range(every, rounds + 1, every))
+    if set(found) != expected:
+        stale = sorted(set(found) - expected) or sorted(expected - set(found))
+        raise SystemExit(
+            f"--reopt-average: {reward.parent} does not hold one snapshot every {every} "
+            f"rounds up to {reward.name}'s {rounds} (rounds {stale[:5]} are extra or "
+            "missing), so some are another run's; delete the folder's snapshots and rerun"
+        )
+    snapshots = [found[r] for r in sorted(found)]
     return average_rewards(snapshots, reward.with_name(f"{reward.stem}-average{reward.suffix}"))
 
 

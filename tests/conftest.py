@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -81,9 +82,12 @@ def constant_pendulum_reward(path: Path, value: float) -> Path:
     return save_reward_file(path, net, env.observation_space, env.action_space)
 
 
-def linear_pendulum_reward(path: Path, weights: list[float]) -> Path:
+def linear_pendulum_reward(
+    path: Path, weights: list[float], extra: dict[str, Any] | None = None
+) -> Path:
     """A Pendulum reward file whose g is ``weights`` · s (3 weights, state-only) or
-    ``weights`` · (s, a) (4 weights, state-action), with no bias; h keeps its initial weights."""
+    ``weights`` · (s, a) (4 weights, state-action), with no bias; h keeps its initial weights;
+    ``extra`` is its metadata's, as the callback's ``rounds``."""
     import torch
 
     from airl_wrappers.reward_file import save_reward_file
@@ -98,7 +102,7 @@ def linear_pendulum_reward(path: Path, weights: list[float]) -> Path:
         layer.weight.copy_(torch.tensor([weights]))
         layer.bias.zero_()
     path.parent.mkdir(parents=True, exist_ok=True)
-    return save_reward_file(path, net, env.observation_space, env.action_space)
+    return save_reward_file(path, net, env.observation_space, env.action_space, extra)
 
 
 def pendulum_controller(obs: np.ndarray) -> np.ndarray:

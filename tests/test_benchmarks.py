@@ -311,6 +311,15 @@ def test_reopt_average_re_optimises_the_mean_of_every_snapshot(tmp_path: Path, c
     ]
     # g = (1, 2, 1) · s
     np.testing.assert_allclose(mean.g(np.array([1.0, 1.0, 3.0], np.float32)), 6.0, rtol=1e-6)
+    # a longer run's round 3 left in the folder is not this 2-round run's
+    linear_pendulum_reward(reward, [9.0, 9.0, 9.0], extra={"rounds": 2})
+    linear_pendulum_reward(snapshot_path(reward, 3), [0.0, 0.0, 0.0])
+    with pytest.raises(SystemExit, match=r"rounds \[3\] are extra or missing"):
+        reopt_reward(args, reward)
+    snapshot_path(reward, 3).unlink()  # ... nor are two snapshots all of a 3-round run's
+    linear_pendulum_reward(reward, [9.0, 9.0, 9.0], extra={"rounds": 3})
+    with pytest.raises(SystemExit, match=r"one snapshot every 1 rounds up to reward.airl's 3"):
+        reopt_reward(args, reward)
     for argv, error in [
         (["--reopt-average"], "--reopt-average needs --snapshot-every"),
         (["--snapshot-every", "1", "--reopt-round", "1", "--reopt-average"], "not allowed with"),
