@@ -57,11 +57,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         replay: which rollouts: ``"recent"``, the last ``replay_iterations`` (App. D), or
             ``"reservoir"``, the newest and a uniform sample of all earlier ones, so that the
             broad early policies stay among the negatives (the authors' replay favours
-            keeping old paths). With ``log_pi="clipped"`` and α = 1 it makes both the AIRL
-            policy and the reward work on Pendulum (selection seeds 10 and 11: policy 0.98
-            and 0.99, re-optimised 0.975 and 0.97), but its reward fails the validation
-            mazes (0.21 against the defaults' 0.95), whose middle gap needs states that
-            only a widely exploring policy visits.
+            keeping old paths); it failed the validation mazes (0.21; docs/api.md).
         entropy_weight: α in the policy reward f − α·log π; 1 gives log D − log(1 − D).
             0.1 (App. D; session 7): validation mazes 0.95 against 0.92 with 1, and on
             Pendulum (selection seeds 10, 11) an AIRL policy at 0.99 and 0.96 of the expert
@@ -96,13 +92,8 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             policy observation so far), ``"auto"`` (``"bounds"`` where the space has finite
             bounds, ``"running"`` on the dimensions it leaves unbounded, as MuJoCo's are),
             ``"shrink"`` (``"auto"`` that never divides by less than 1) or ``"expert"`` (the
-            expert's, which puts unseen states
-            many σ away; see `airl_wrappers.obs_scaling`). Validation mazes: 0.71 with
-            ``"none"``, 0.40 with ``"expert"``; ``"bounds"`` kept the mazes and gave Pendulum's
-            re-optimised reward 0.95 against 0.91 with ``"none"`` (seed 10). On the authors'
-            ant ``"auto"`` learned nothing (−0.01 against 0.57; session 22): its contact
-            dimensions, almost always 0, get a tiny std, and a rare contact then moves g far;
-            ``"shrink"`` mends that, but gave 0.55 there against 0.57 (session 30).
+            expert's, which puts unseen states many σ away; see `airl_wrappers.obs_scaling`).
+            ``"bounds"`` won on the validation mazes and Pendulum (docs/api.md's numbers).
         disc_updates: discriminator gradient steps per rollout; ``None`` derives them from
             ``disc_sample_ratio``, so that rollouts of any size get comparable training.
         disc_sample_ratio: with ``disc_updates=None``, policy samples (and as many expert
@@ -130,13 +121,9 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             1 is every step.
         disc_log_pi_floor: the lowest log π(a|s), in nats per action dimension (a Box's
             width; 1 for Discrete), that the discriminator's logit f − log π uses; ``None``
-            uses log π as it is. A policy whose mass has left every expert action (Swimmer's
-            stalled runs: a Gaussian mean at −4 beyond the −1 bound, log π of the expert's
-            actions −80 to −590) is told apart by −log π alone; the loss saturates and f,
-            and so g, stops learning. Near the expert's actions log π is far above −5 a
-            dimension, so a floor there leaves AIRL's optimum alone. −5 made Swimmer's f rank
-            the expert first (AUC 0.79–0.84 against 0.23–0.44), but its AIRL policy still
-            stalled; on the validation envs it scored 0.70 against 0.72 without (session 21).
+            uses log π as it is. A policy whose mass has left every expert action is told
+            apart by −log π alone and g stops learning (Swimmer's stalled runs); a floor of
+            −5 mended f's ranking there, not the policy (docs/api.md, session 21).
         replay_current_share: share of each discriminator batch drawn from the newest
             rollout (the rest uniform over the replay); ``None`` samples all uniformly.
         absorbing: absorbing states (Kostrikov et al., 2019) for episodes that truly
