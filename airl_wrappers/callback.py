@@ -57,7 +57,8 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         replay: which rollouts: ``"recent"``, the last ``replay_iterations`` (App. D), or
             ``"reservoir"``, the newest and a uniform sample of all earlier ones, so that the
             broad early policies stay among the negatives (the authors' replay favours
-            keeping old paths); it failed the validation mazes (0.21; docs/api.md).
+            keeping old paths). With clipped log π and α = 1 it made Pendulum's policy and
+            reward both work but failed the validation mazes (0.21; docs/api.md).
         entropy_weight: α in the policy reward f − α·log π; 1 gives log D − log(1 − D).
             0.1 (App. D; session 7): validation mazes 0.95 against 0.92 with 1, and on
             Pendulum (selection seeds 10, 11) an AIRL policy at 0.99 and 0.96 of the expert
@@ -93,7 +94,8 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             bounds, ``"running"`` on the dimensions it leaves unbounded, as MuJoCo's are),
             ``"shrink"`` (``"auto"`` that never divides by less than 1) or ``"expert"`` (the
             expert's, which puts unseen states many σ away; see `airl_wrappers.obs_scaling`).
-            ``"bounds"`` won on the validation mazes and Pendulum (docs/api.md's numbers).
+            ``"bounds"`` kept the validation mazes (``"none"`` 0.71, ``"expert"`` 0.40) and
+            re-optimised Pendulum's reward to 0.95 against 0.91 with ``"none"`` (seed 10).
         disc_updates: discriminator gradient steps per rollout; ``None`` derives them from
             ``disc_sample_ratio``, so that rollouts of any size get comparable training.
         disc_sample_ratio: with ``disc_updates=None``, policy samples (and as many expert

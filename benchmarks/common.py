@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import inspect
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -206,35 +207,43 @@ def reopt_reward(args: argparse.Namespace, reward: Path) -> Path:
     ``--reopt-average``) ``reward-average.airl`` beside it, the mean of every snapshot."""
     if args.reopt_round:
         return snapshot_path(reward, args.reopt_round)
-    return average_of_snapshots(reward) if args.reopt_average else reward
+    return average_of_snapshots(reward, args.snapshot_every) if args.reopt_average else reward
 
 
-def average_of_snapshots(reward: Path) -> Path:
+def average_of_snapshots(reward: Path, every: int) -> Path:
     """``reward-average.airl`` beside ``reward``: the parameter mean of its run's snapshots
-    (``reward-round*.airl``, see `airl_wrappers.average_rewards`).
+    (``reward-round*.airl``, one every ``every`` rounds; see `airl_wrappers.average_rewards`).
 
     A folder reused by a longer or differently-snapshotted run keeps that run's files, so the
-    snapshots must be exactly rounds k, 2k, ... up to the rounds ``reward`` records."""
-    found = {
-        int(path.stem.rsplit("-round", 1)[1]): path
-        for path in reward.parent.glob(f"{reward.stem}-round*{reward.suffix}")
-    }
+    snapshots must be exactly rounds ``every``, 2·``every``, ... up to the rounds ``reward``
+    records."""
+    name = re.compile(rf"{re.escape(reward.stem)}-round(\d+){re.escape(reward.suffix)}")
+    found: dict[int, list[Path]] = {}
+    for path in reward.parent.glob(f"{reward.stem}-round*{reward.suffix}"):
+        if match := name.fullmatch(path.name):
+            found.setdefault(int(match[1]), []).append(path)
     if not found:
         raise SystemExit(
             f"--reopt-average: no {reward.stem}-round*{reward.suffix} snapshots in "
             f"{reward.parent}; the AIRL phase must run with --snapshot-every"
         )
-    every = min(found)
-    rounds = load_reward(reward).metadata["extra"].get("rounds", max(found))
-    expected = set(range(every, rounds + 1, every))
-    if set(found) != expected:
-        stale = sorted(set(found) - expected) or sorted(expected - set(found))
+    rounds = load_reward(reward).metadata["extra"].get("rounds")
+    if not isinstance(rounds, int):
         raise SystemExit(
-            f"--reopt-average: {reward.parent} does not hold one snapshot every {every} "
-            f"rounds up to {reward.name}'s {rounds} (rounds {stale[:5]} are extra or "
-            "missing), so some are another run's; delete the folder's snapshots and rerun"
+            f"--reopt-average: {reward} does not record how many rounds its run had, so its "
+            "snapshots cannot be checked; average them with airl_wrappers.average_rewards"
         )
-    snapshots = [found[r] for r in sorted(found)]
+    expected = set(range(every, rounds + 1, every))
+    extra, missing = sorted(set(found) - expected), sorted(expected - set(found))
+    twice = sorted(r for r, paths in found.items() if len(paths) > 1)
+    if extra or missing or twice:
+        raise SystemExit(
+            f"--reopt-average: {reward.parent} should hold one snapshot every {every} rounds up "
+            f"to round {rounds} ({reward.name}'s run), but has extra rounds {extra[:5]}, lacks "
+            f"rounds {missing[:5]} and has rounds {twice[:5]} under two names: delete the "
+            "snapshots that are not this run's and rerun"
+        )
+    snapshots = [found[r][0] for r in sorted(found)]
     return average_rewards(snapshots, reward.with_name(f"{reward.stem}-average{reward.suffix}"))
 
 

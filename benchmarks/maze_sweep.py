@@ -184,7 +184,7 @@ def make_methods(args: argparse.Namespace, workdir: Path) -> dict[str, Any]:
                 phase = Phase(TRAIN, args.steps, airl=kwargs, **common)
                 policy = train_phase(root / "irl", phase, seed)
                 if setting.get("reopt_average"):
-                    average_of_snapshots(final)  # writes `reward`, reward-average.airl
+                    average_of_snapshots(final, every)  # writes `reward`, reward-average.airl
             returns = {}
             for maze, env_id in VALIDATION.items():
                 shaped = setting.get("reopt_shaped", False)

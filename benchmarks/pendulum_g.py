@@ -23,7 +23,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 
 from airl_wrappers import LearnedReward, load_demonstrations, load_reward
 from airl_wrappers.data import demos_path
-from benchmarks.common import LEARNERS
+from benchmarks.common import LEARNERS, positive_int
 
 
 def g_over_theta(reward: LearnedReward, speed: float, n: int = 9) -> tuple[np.ndarray, np.ndarray]:
@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rewards", nargs="+", default=["reward.airl"], help="files in ROOT")
     parser.add_argument("--speeds", type=float, nargs="+", default=[0.0, 4.0])
     parser.add_argument("--algo", choices=sorted(LEARNERS), default="trpo")
-    parser.add_argument("--episodes", type=int, default=5)
+    parser.add_argument("--episodes", type=positive_int, default=5)
     args = parser.parse_args(argv)
     models = {
         name: LEARNERS[args.algo].load(args.root / name / "model.zip", device="cpu")

@@ -291,15 +291,20 @@ def test_reopt_average_re_optimises_the_mean_of_every_snapshot(tmp_path: Path, c
     import argparse
 
     from airl_wrappers import snapshot_path
-    from benchmarks.common import add_reopt_round, check_reopt_round, reopt_reward
+    from benchmarks.common import (
+        add_reopt_round,
+        average_of_snapshots,
+        check_reopt_round,
+        reopt_reward,
+    )
 
     parser = argparse.ArgumentParser()
     parser.add_argument("--snapshot-every", type=int)
     add_reopt_round(parser)
     args = parser.parse_args(["--snapshot-every", "1", "--reopt-average"])
     check_reopt_round(parser, args)
-    reward = tmp_path / "reward.airl"
-    linear_pendulum_reward(reward, [9.0, 9.0, 9.0])  # the final reward: not a snapshot
+    reward = tmp_path / "reward.airl"  # the final reward (not a snapshot) of a 2-round run
+    linear_pendulum_reward(reward, [9.0, 9.0, 9.0], extra={"rounds": 2})
     linear_pendulum_reward(snapshot_path(reward, 2), [0.0, 4.0, 2.0])
     linear_pendulum_reward(snapshot_path(reward, 1), [2.0, 0.0, 0.0])
     path = reopt_reward(args, reward)
@@ -311,15 +316,39 @@ def test_reopt_average_re_optimises_the_mean_of_every_snapshot(tmp_path: Path, c
     ]
     # g = (1, 2, 1) · s
     np.testing.assert_allclose(mean.g(np.array([1.0, 1.0, 3.0], np.float32)), 6.0, rtol=1e-6)
-    # a longer run's round 3 left in the folder is not this 2-round run's
+    # Stale files of another run in a reused folder are refused, not averaged:
     linear_pendulum_reward(reward, [9.0, 9.0, 9.0], extra={"rounds": 2})
-    linear_pendulum_reward(snapshot_path(reward, 3), [0.0, 0.0, 0.0])
-    with pytest.raises(SystemExit, match=r"rounds \[3\] are extra or missing"):
+    linear_pendulum_reward(snapshot_path(reward, 3), [0.0, 0.0, 0.0])  # a longer run's
+    with pytest.raises(SystemExit, match=r"extra rounds \[3\], lacks rounds \[\]"):
         reopt_reward(args, reward)
-    snapshot_path(reward, 3).unlink()  # ... nor are two snapshots all of a 3-round run's
     linear_pendulum_reward(reward, [9.0, 9.0, 9.0], extra={"rounds": 3})
-    with pytest.raises(SystemExit, match=r"one snapshot every 1 rounds up to reward.airl's 3"):
+    snapshot_path(reward, 3).unlink()  # ... a snapshot the run should have written
+    with pytest.raises(SystemExit, match=r"lacks rounds \[3\]"):
         reopt_reward(args, reward)
+    for r in (2, 4, 6, 8):  # ... a run that saved every 2nd round, under one saving every 4th
+        linear_pendulum_reward(snapshot_path(reward, r), [0.0, 0.0, 0.0])
+    snapshot_path(reward, 1).unlink()
+    linear_pendulum_reward(reward, [9.0, 9.0, 9.0], extra={"rounds": 8})
+    with pytest.raises(
+        SystemExit, match=r"one snapshot every 4 rounds up to round 8 .* extra rounds \[2, 6\]"
+    ):
+        average_of_snapshots(reward, 4)
+    linear_pendulum_reward(
+        tmp_path / "reward-round0004.airl", [0.0, 0.0, 0.0]
+    )  # one round, 2 names
+    (tmp_path / "reward-roundup.airl").write_text("not a snapshot: ignored")
+    for r in (2, 6):
+        snapshot_path(reward, r).unlink()
+    with pytest.raises(SystemExit, match=r"has rounds \[4\] under two names"):
+        average_of_snapshots(reward, 4)
+    (tmp_path / "reward-round0004.airl").unlink()
+    assert load_reward(average_of_snapshots(reward, 4)).metadata["extra"]["averaged_from"] == [
+        "reward-round00004.airl",
+        "reward-round00008.airl",
+    ]
+    linear_pendulum_reward(reward, [9.0, 9.0, 9.0])  # a hand-made file: no rounds recorded
+    with pytest.raises(SystemExit, match="does not record how many rounds"):
+        average_of_snapshots(reward, 4)
     for argv, error in [
         (["--reopt-average"], "--reopt-average needs --snapshot-every"),
         (["--snapshot-every", "1", "--reopt-round", "1", "--reopt-average"], "not allowed with"),
