@@ -38,7 +38,7 @@ from benchmarks.common import (
 )
 from benchmarks.entropy_bonus import EntropyBonus
 from benchmarks.grid import Grid, report, summarize
-from benchmarks.phases import Phase, train_phase, true_return
+from benchmarks.phases import Phase, learned_return, train_phase, true_return
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -75,6 +75,13 @@ def main(argv: list[str] | None = None) -> int:
         type=json.loads,
         help="JSON: the learner's settings to change in the AIRL phase only",
     )
+    parser.add_argument(
+        "--reopt-learners",
+        type=positive_int,
+        default=1,
+        help="re-optimise with this many fresh learners (seeds apart) and score the one whose "
+        "return under the learned reward is highest: a choice that needs no true reward",
+    )
     add_sampled_demos_flag(parser)
     add_reopt_round(parser)
     add_common_flags(parser)
@@ -102,6 +109,8 @@ def main(argv: list[str] | None = None) -> int:
     settings |= {"algo": args.algo} if args.algo != "trpo" else {}
     settings |= {"reopt_algo": args.reopt_algo} if args.reopt_algo != args.algo else {}
     settings |= {"reopt_steps": args.reopt_steps} if args.reopt_steps else {}
+    learners = args.reopt_learners
+    settings |= {"reopt_learners": learners} if learners > 1 else {}
     settings |= {"demos": demos_set} if args.sampled_demos else {}
     alpha = args.reopt_entropy_weight
     settings |= {"reopt_entropy_weight": alpha} if alpha else {}
@@ -116,6 +125,7 @@ def main(argv: list[str] | None = None) -> int:
     tag += f"_{args.algo}" if args.algo != "trpo" else ""
     tag += f"_reopt-{args.reopt_algo}" if args.reopt_algo != args.algo else ""
     tag += f"_reopt-steps{args.reopt_steps}" if args.reopt_steps else ""
+    tag += f"_reopt-learners{learners}" if learners > 1 else ""
     tag += "_sampled" if args.sampled_demos else ""
     tag += f"_reopt-entropy{alpha}" if alpha else ""
     tag += "".join(f"_irl-{k}{v}" for k, v in irl_kwargs.items())
@@ -155,12 +165,21 @@ def main(argv: list[str] | None = None) -> int:
             callbacks=[EntropyBonus(alpha)] if alpha else [],
             **(common if same else common | {"n_envs": 1}),
         )
-        reopt = train_phase(root / "reopt", phase, seed + 1)  # a fresh policy, another seed
-        reopt_mean, reopt_std = true_return(reopt, args.env, args.eval_episodes, seed)
-        return {"return": mean, "return_std": std, "steps": args.steps, "seed": seed} | {
-            "reopt_return": reopt_mean,
-            "reopt_return_std": reopt_std,
-        }
+        tried = []
+        for j in range(learners):  # the first is the single-learner run's, files and seed
+            reopt = train_phase(
+                root / ("reopt" if j == 0 else f"reopt{j}"), phase, seed + 1 + 1000 * j
+            )
+            true_mean, true_std = true_return(reopt, args.env, args.eval_episodes, seed)
+            tried.append({"seed": seed + 1 + 1000 * j, "return": true_mean, "return_std": true_std})
+            if learners > 1:
+                tried[-1]["learned_return"] = learned_return(
+                    reopt, args.env, reward, args.eval_episodes, seed
+                )[0]
+        chosen = max(tried, key=lambda t: t.get("learned_return", 0.0))
+        record = {"return": mean, "return_std": std, "steps": args.steps, "seed": seed}
+        record |= {"reopt_return": chosen["return"], "reopt_return_std": chosen["return_std"]}
+        return record | ({"reopt_learners": tried} if learners > 1 else {})
 
     done = grid.run({"airl": run}, args.seeds)
     if done is None:

@@ -258,7 +258,24 @@ class RandomPolicy:
 
 def true_return(policy: Any, env_id: str, episodes: int, seed: int) -> tuple[float, float]:
     """Mean and std over ``episodes`` of the undiscounted true return, deterministic actions."""
-    env, returns = gym.make(env_id), []
+    return episode_returns(policy, gym.make(env_id), episodes, seed)
+
+
+def learned_return(
+    policy: Any, env_id: str, reward: Path, episodes: int, seed: int
+) -> tuple[float, float]:
+    """`true_return`'s episodes (the same starts), scored by the learned ``reward`` file as
+    `LearnedRewardWrapper` pays it: what a user without the true reward can rank policies by."""
+    return episode_returns(
+        policy, LearnedRewardWrapper(gym.make(env_id), str(reward)), episodes, seed
+    )
+
+
+def episode_returns(
+    policy: Any, env: gym.Env[Any, Any], episodes: int, seed: int
+) -> tuple[float, float]:
+    """Mean and std of the undiscounted return of ``episodes`` deterministic episodes in ``env``."""
+    returns = []
     for i in range(episodes):
         # Evaluation starts are seeded apart from every training seed.
         obs, _ = env.reset(seed=10_000 + 1000 * seed + i)

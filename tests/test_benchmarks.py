@@ -266,6 +266,41 @@ def test_sac_re_optimises_a_learned_reward_and_refuses_the_callback(tmp_path: Pa
         train_phase(tmp_path / "run2", replace(phase, airl=airl, reward=None), seed=0)
 
 
+def test_learned_return_sums_the_reward_files_g_over_each_pre_step_state(tmp_path: Path) -> None:
+    from benchmarks.phases import learned_return
+
+    class Still:
+        def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, None]:
+            return np.zeros(1, np.float32), None
+
+    reward = linear_pendulum_reward(tmp_path / "r.airl", [1.0, 0.0, 0.0])  # g = cos θ
+    env, sums = gym.make("Pendulum-v1"), []
+    for i in range(2):  # true_return's starts for seed 3, through the env's own θ
+        env.reset(seed=10_000 + 1000 * 3 + i)
+        total = 0.0
+        for _ in range(200):
+            total += float(np.cos(env.unwrapped.state[0]))
+            env.step(np.zeros(1, np.float32))
+        sums.append(total)
+    mean, std = learned_return(Still(), "Pendulum-v1", reward, episodes=2, seed=3)
+    np.testing.assert_allclose([mean, std], [np.mean(sums), np.std(sums)], rtol=1e-4)
+
+
+@pytest.mark.slow
+def test_defaults_score_the_learner_the_learned_reward_ranks_first(tmp_path: Path) -> None:
+    argv = ["--steps", "2048", "--reopt-learners", "2", "--eval-episodes", "2", "--no-progress"]
+    argv += ["--seeds", "1", "--out", str(tmp_path / "out"), "--workdir", str(tmp_path / "work")]
+    assert defaults.main(argv) == 0
+    record = json.loads((tmp_path / "work" / "results.json").read_text())["airl/seed0"]
+    tried = record["reopt_learners"]
+    assert [t["seed"] for t in tried] == [1, 1001]  # the first is the one-learner run's
+    assert (tmp_path / "work" / "airl" / "seed0" / "reopt1" / "model.zip").is_file()
+    best = max(tried, key=lambda t: t["learned_return"])
+    assert record["reopt_return"] == best["return"] and len({t["return"] for t in tried}) == 2
+    settings = json.loads((tmp_path / "work" / "settings.json").read_text())
+    assert settings["reopt_learners"] == 2
+
+
 @pytest.mark.slow
 def test_defaults_re_optimise_a_snapshot_with_sac_when_asked(tmp_path: Path, capsys: Any) -> None:
     argv = ["--steps", "2048", "--snapshot-every", "1", "--reopt-round", "1"]
