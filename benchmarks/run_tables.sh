@@ -6,7 +6,8 @@
 # docs/results/. Budgets are what 2 cores ran in one session (docs/results.md says which);
 # the paper-sized runs are the scripts' defaults (drop --steps and friends).
 # The work directories live under runs/, which a new machine lacks; a grid's finished runs come
-# back from its published outputs with `python -m benchmarks.regrid docs/results/<dir>/<name>`.
+# back from its published outputs with `python -m benchmarks.regrid docs/results/<dir>/<name>`,
+# into the work directory they record (a line below that ran in one of its own names it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -96,13 +97,19 @@ ANT="--task ant --seeds 5 --steps 40000 --transfer-steps 2000000 --policy-reward
 RUN_OUT="$OUT/session25" run benchmarks.transfer $ANT --methods oracle random
 RUN_OUT="$OUT/session31/ant_R4" run benchmarks.transfer $ANT \
   --methods airl_state_only airl_state_action oracle random \
-  --scale-from "$OUT/session25/transfer_ant"
+  --scale-from "$OUT/session25/transfer_ant" --workdir runs/s30/ant_fix
 RUN_OUT="$OUT/session29" run benchmarks.transfer $ANT --methods gail oracle random \
   --gail-steps 2000000 --scale-from "$OUT/session25/transfer_ant"
 # Table 1's ant state-only row since session 33: round 15 (150k AIRL steps), which the snapshot
 # rule chose on the rear validation ant (session 32), scored once on the disabled ant.
 RUN_OUT="$OUT/session32/ant_R15" run benchmarks.transfer ${ANT/--steps 40000/--steps 150000} \
-  --methods airl_state_only --scale-from "$OUT/session25/transfer_ant"
+  --methods airl_state_only --scale-from "$OUT/session25/transfer_ant" --workdir runs/s32/ant_R15
+# Table 1's ant state-only row since session 34: the same command at the package default
+# average_reward=True, so each seed's reward is the mean of its 15 rounds, which E9 chose over
+# round 15 on the rear validation ant (session 33), scored once on the disabled ant (step 10).
+# Its flags are round 15's, so it needs a work directory of its own.
+RUN_OUT="$OUT/session33/ant_average" run benchmarks.transfer ${ANT/--steps 40000/--steps 150000} \
+  --methods airl_state_only --scale-from "$OUT/session25/transfer_ant" --workdir runs/s33/ant_average
 # Every grid above this line saved the last round's reward: average_reward did not exist
 # before session 33. A rerun skips their finished runs (and names them STALE); one that starts
 # a run afresh saves the averaged reward unless --average-reward off is added to its line.
@@ -110,8 +117,13 @@ RUN_OUT="$OUT/session32/ant_R15" run benchmarks.transfer ${ANT/--steps 40000/--s
 # over every round (average_reward=True), scored once on the test maze on session 8's scale.
 RUN_OUT="$OUT/session33/maze_average" run benchmarks.transfer --task pointmaze --seeds 5 \
   --methods airl_state_only --policy-reward g --entropy-weight 0.1 --obs-scaling bounds \
-  --disc-grad-penalty 0.001 --scale-from "$OUT/maze_defaults/transfer_pointmaze"
+  --disc-grad-penalty 0.001 --scale-from "$OUT/maze_defaults/transfer_pointmaze" \
+  --workdir runs/s33/maze_test
 # ...and its state-action row, at the same default and scale (session 33).
+# It ran in the state-only row's work directory, which regrid restores only once, so here it
+# has its own (restore: python -m benchmarks.regrid
+# docs/results/session33/maze_average_sa/transfer_pointmaze --workdir runs/s33/maze_test_sa).
 RUN_OUT="$OUT/session33/maze_average_sa" run benchmarks.transfer --task pointmaze --seeds 5 \
   --methods airl_state_action --policy-reward g --entropy-weight 0.1 --obs-scaling bounds \
-  --disc-grad-penalty 0.001 --scale-from "$OUT/maze_defaults/transfer_pointmaze"
+  --disc-grad-penalty 0.001 --scale-from "$OUT/maze_defaults/transfer_pointmaze" \
+  --workdir runs/s33/maze_test_sa
