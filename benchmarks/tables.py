@@ -97,13 +97,14 @@ CURRENT = {
 # Rows a current column takes from a grid of their own, on the same scale (that grid took the
 # column's oracle and random runs with --scale-from). The ant's GAIL policy gets 2M steps of its
 # own (session 29), where the column's grid trains for 40k steps, an AIRL reward snapshot's; its
-# state-only row is the snapshot the rule chose on the rear validation ant (round 15, session
-# 32). The maze's AIRL rows are the package defaults' again after `average_reward` became one
-# (session 33).
+# state-only row is the reward averaged over the 15 rounds of a 150k-step AIRL phase (the
+# package default since session 33), which E9 chose over the snapshot rule's round 15 on the
+# rear validation ant (step 10, session 34). The maze's AIRL rows are the package defaults'
+# again after `average_reward` became one (session 33).
 ROWS_FROM = {
     "transfer_ant": {
         "gail": "session29/transfer_ant",
-        "airl_state_only": "session32/ant_R15/transfer_ant",
+        "airl_state_only": "session33/ant_average/transfer_ant",
     },
     "transfer_pointmaze": {
         "airl_state_only": "session33/maze_average/transfer_pointmaze",
