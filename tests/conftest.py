@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
-from airl_wrappers import Demonstrations, collect_demonstrations
+from airl_wrappers import AIRLCallback, Demonstrations, collect_demonstrations
 
 ROOT = Path(__file__).resolve().parents[1]
 # Hypothesis keeps no example database: no .hypothesis/ in the checkout, and no test whose
@@ -103,6 +103,17 @@ def linear_pendulum_reward(
         layer.bias.zero_()
     path.parent.mkdir(parents=True, exist_ok=True)
     return save_reward_file(path, net, env.observation_space, env.action_space, extra)
+
+
+def resumed_callback(
+    demonstrations: Demonstrations, state: dict[str, Any], model: Any, **kwargs: Any
+) -> AIRLCallback:
+    """``AIRLCallback(demonstrations, **kwargs)`` given ``state`` before ``model`` sets it up,
+    as a resumed run's callback is (the state is applied at set-up)."""
+    callback = AIRLCallback(demonstrations, **kwargs)
+    callback.load_state_dict(state)
+    callback.init_callback(model)
+    return callback
 
 
 def pendulum_controller(obs: np.ndarray) -> np.ndarray:

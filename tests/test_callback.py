@@ -23,6 +23,7 @@ from airl_wrappers import (
     load_reward,
 )
 from airl_wrappers.reward_net import GAILNet
+from tests.conftest import resumed_callback
 
 
 class Probe(BaseCallback):
@@ -284,9 +285,8 @@ def test_resumed_discriminator_matches_uninterrupted(pendulum_demos: Demonstrati
     learn(model, airl, rollouts=2)
     state = airl.state_dict()
 
-    resumed = AIRLCallback(pendulum_demos, seed=123, disc_batch_size=16)  # seed is restored
-    resumed.load_state_dict(state)
-    resumed.init_callback(model)
+    # the seed given is overridden by the restored one
+    resumed = resumed_callback(pendulum_demos, state, model, seed=123, disc_batch_size=16)
     for cb in (airl, resumed):
         cb.train_discriminator()
     assert airl.reward_net is not None and resumed.reward_net is not None
@@ -452,16 +452,13 @@ def test_a_checkpoint_with_other_absorbing_options_is_refused_by_name(
             assert str(caught.value).startswith("the checkpoint was trained with " + expected)
             assert fresh.reward_net is None
     for saved in (state, legacy):  # the old run's options, passed: it resumes
-        same = AIRLCallback(pendulum_demos, absorbing_log_pi="zero", absorbing_lr_scale=1.0)
-        same.load_state_dict(saved)
-        same.init_callback(trpo())
+        options = {"absorbing_log_pi": "zero", "absorbing_lr_scale": 1.0}
+        same = resumed_callback(pendulum_demos, saved, trpo(), **options)
         assert same.n_rounds == 1
     # "auto" resolves by the checkpoint's network: a GAIL run resumes without options
     gail = AIRLCallback(pendulum_demos, seed=0, discriminator="gail")
     learn(trpo(), gail)
-    again = AIRLCallback(pendulum_demos)  # discriminator left at "airl"
-    again.load_state_dict(gail.state_dict())
-    again.init_callback(trpo())
+    again = resumed_callback(pendulum_demos, gail.state_dict(), trpo())  # discriminator "airl"
     assert isinstance(again.reward_net, GAILNet) and again.n_rounds == 1
     assert (again.absorbing_log_pi, again.absorbing_lr_scale) == ("zero", 1.0)
 

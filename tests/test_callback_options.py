@@ -30,6 +30,7 @@ from airl_wrappers.metrics import pearson
 from airl_wrappers.policy_density import clipped_gaussian_log_prob
 from airl_wrappers.reward_file import read_reward_file
 from airl_wrappers.reward_net import RewardNet
+from tests.conftest import resumed_callback
 from tests.test_callback import assert_same_parameters, learn
 
 
@@ -237,10 +238,7 @@ def test_the_reward_average_resumes_and_refuses_what_it_cannot_average(
     state = airl.state_dict()
 
     def resume(**kwargs: Any) -> AIRLCallback:
-        resumed = AIRLCallback(pendulum_demos, **kwargs)
-        resumed.load_state_dict(state)
-        resumed.init_callback(model)
-        return resumed
+        return resumed_callback(pendulum_demos, state, model, **kwargs)
 
     assert_same_parameters(resume().average_net, airl.average_net)
     del state["average_net"]  # a checkpoint written before the option existed
@@ -300,9 +298,7 @@ def test_running_scaling_tracks_expert_and_policy_and_resumes(
     assert isinstance(airl.reward_net, RewardNet)
     np.testing.assert_allclose(airl.reward_net.obs_mean.numpy(), seen.mean(0), rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(airl.reward_net.obs_std.numpy(), seen.std(0), rtol=1e-5)
-    resumed = AIRLCallback(pendulum_demos, **kwargs)
-    resumed.load_state_dict(airl.state_dict())
-    resumed.init_callback(model)
+    resumed = resumed_callback(pendulum_demos, airl.state_dict(), model, **kwargs)
     assert resumed.obs_moments is not None and resumed.obs_moments.count == len(seen)
     np.testing.assert_array_equal(resumed.obs_moments.mean, airl.obs_moments.mean)  # type: ignore[union-attr]
 

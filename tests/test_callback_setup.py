@@ -10,6 +10,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 
 from airl_wrappers import AIRLCallback, Demonstrations
+from tests.conftest import resumed_callback
 from tests.test_callback_options import pendulum_trpo
 
 
@@ -84,9 +85,8 @@ def test_a_loaded_state_builds_the_reward_model_it_was_saved_with(
     cartpole_demos: Demonstrations,
 ) -> None:
     saved = ready(cartpole_demos, g_hidden=(8,), h_hidden=(4,))
-    fresh = AIRLCallback(cartpole_demos, seed=0)  # the default widths
-    fresh.load_state_dict(saved.state_dict())
-    fresh.init_callback(cartpole_ppo())
+    # the default widths, until the state is applied
+    fresh = resumed_callback(cartpole_demos, saved.state_dict(), cartpole_ppo(), seed=0)
     assert fresh.reward_net is not None
     assert fresh.reward_net.config.g_hidden == (8,) and fresh.reward_net.config.h_hidden == (4,)
 
@@ -169,9 +169,8 @@ def test_a_checkpoint_carries_the_episode_clock_into_the_resumed_recorder(
     clock = airl.state_dict()["episode_clock"]
     assert clock["steps"] == 128  # two rollouts of 64 steps
     assert clock == airl.recorder.clock() and 0 < clock["episode_start"][0] <= 128
-    resumed = AIRLCallback(cartpole_demos, seed=0)
-    resumed.load_state_dict(airl.state_dict())  # before learn: applied at set-up
-    resumed.init_callback(model)
+    # given before learn: applied at set-up
+    resumed = resumed_callback(cartpole_demos, airl.state_dict(), model, seed=0)
     assert resumed.recorder.clock() == clock
     live = ready(cartpole_demos)  # and into a callback already set up
     live.load_state_dict(airl.state_dict())
