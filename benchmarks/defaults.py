@@ -167,15 +167,15 @@ def main(argv: list[str] | None = None) -> int:
         )
         tried = []
         for j in range(learners):  # the first is the single-learner run's, files and seed
-            reopt = train_phase(
-                root / ("reopt" if j == 0 else f"reopt{j}"), phase, seed + 1 + 1000 * j
-            )
+            learner_seed = seed + 1 + 1000 * j
+            reopt = train_phase(root / ("reopt" if j == 0 else f"reopt{j}"), phase, learner_seed)
             true_mean, true_std = true_return(reopt, args.env, args.eval_episodes, seed)
-            tried.append({"seed": seed + 1 + 1000 * j, "return": true_mean, "return_std": true_std})
-            if learners > 1:
-                tried[-1]["learned_return"] = learned_return(
+            row = {"seed": learner_seed, "return": true_mean, "return_std": true_std}
+            if learners > 1:  # one learner needs no ranking, nor its evaluation
+                row["learned_return"] = learned_return(
                     reopt, args.env, reward, args.eval_episodes, seed
                 )[0]
+            tried.append(row)
         chosen = max(tried, key=lambda t: t.get("learned_return", 0.0))
         record = {"return": mean, "return_std": std, "steps": args.steps, "seed": seed}
         record |= {"reopt_return": chosen["return"], "reopt_return_std": chosen["return_std"]}
