@@ -110,6 +110,10 @@ RUN_OUT="$OUT/session32/ant_R15" run benchmarks.transfer ${ANT/--steps 40000/--s
 # Its flags are round 15's, so it needs a work directory of its own.
 RUN_OUT="$OUT/session33/ant_average" run benchmarks.transfer ${ANT/--steps 40000/--steps 150000} \
   --methods airl_state_only --scale-from "$OUT/session25/transfer_ant" --workdir runs/s33/ant_average
+# ...and its state-action row at the same protocol (E12, session 35), so the two AIRL rows
+# of the ant column differ only in the reward's form.
+RUN_OUT="$OUT/session35/ant_average_sa" run benchmarks.transfer ${ANT/--steps 40000/--steps 150000} \
+  --methods airl_state_action --scale-from "$OUT/session25/transfer_ant" --workdir runs/s35/ant_average_sa
 # Every grid above this line saved the last round's reward: average_reward did not exist
 # before session 33. A rerun skips their finished runs (and names them STALE); one that starts
 # a run afresh saves the averaged reward unless --average-reward off is added to its line.
