@@ -78,6 +78,10 @@ RUN_OUT="$OUT/maze_chosen" run benchmarks.transfer --task pointmaze --seeds 5 \
   --methods airl_state_only --obs-scaling none --disc-grad-penalty 0.001
 # The package defaults inside SB3's default TRPO on Pendulum (issue 11's target: 3 seeds).
 run benchmarks.defaults --env Pendulum-v1 --seeds 2 --steps 500000
+# ...and on the shipped sampled set (SAC, sampled actions, 100 episodes), which E11 passed on
+# selection seeds 12-15 (session 35) before these target seeds were run.
+RUN_OUT="$OUT/session35/E11_target" run benchmarks.defaults --env Pendulum-v1 --seeds 3 \
+  --steps 500000 --sampled-demos --workdir runs/s35/E11t
 # Issue 14: Table 2 at the issue's budget (2M steps a run, 3 seeds), on the entropy-regularised
 # experts' sampled sets (session 17), with the package's reward settings (g 2x32, policy reward
 # g) and App. D's TRPO; seeds outermost, so a partial grid has every method of its first seeds.
