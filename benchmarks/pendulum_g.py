@@ -6,10 +6,11 @@ episodes of the expert and of a run's policies.
 ROOT is one seed's folder of ``benchmarks.defaults`` (its ``reward*.airl`` files, ``irl/`` and
 ``reopt/``). For each reward: g(cos θ, sin θ, θ̇) at nine angles from −π to π (0 is upright)
 for each ``--speeds`` θ̇, then the g-return of a 200-step episode, averaged, of the shipped
-demonstrations and of the AIRL (``irl``) and re-optimised (``reopt``) policies (deterministic
-actions, ``--episodes`` episodes from seed 100), beside their true returns and mean |θ̇|. It
-tells a reward that ranks a stuck learner above the expert from a learner that stops at a local
-optimum of a reward that ranks them right (docs/results.md, session 33).
+demonstrations (``--sampled-demos``: the set of sampled actions) and of the AIRL (``irl``) and
+re-optimised (``reopt``) policies (deterministic actions, ``--episodes`` episodes from seed
+100), beside their true returns and mean |θ̇|. It tells a reward that ranks a stuck learner
+above the expert from a learner that stops at a local optimum of a reward that ranks them
+right (docs/results.md, session 33).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 
 from airl_wrappers import LearnedReward, load_demonstrations, load_reward
 from airl_wrappers.data import demos_path
-from benchmarks.common import LEARNERS, positive_int
+from benchmarks.common import LEARNERS, add_sampled_demos_flag, positive_int
 
 
 def g_over_theta(reward: LearnedReward, speed: float, n: int = 9) -> tuple[np.ndarray, np.ndarray]:
@@ -33,9 +34,10 @@ def g_over_theta(reward: LearnedReward, speed: float, n: int = 9) -> tuple[np.nd
     return theta, reward.g(obs.astype(np.float32))
 
 
-def demos_g_return(reward: LearnedReward) -> float:
-    """The mean g-return of the shipped Pendulum demonstrations (g of each step's state)."""
-    demos = load_demonstrations(demos_path("Pendulum-v1"))
+def demos_g_return(reward: LearnedReward, sampled: bool = False) -> float:
+    """The mean g-return of the shipped Pendulum demonstrations (g of each step's state);
+    ``sampled`` picks the set of sampled actions."""
+    demos = load_demonstrations(demos_path("Pendulum-v1", sampled=sampled))
     return float(np.mean([reward.g(ep.obs[: len(ep.acts)]).sum() for ep in demos.episodes]))
 
 
@@ -68,6 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--speeds", type=float, nargs="+", default=[0.0, 4.0])
     parser.add_argument("--algo", choices=sorted(LEARNERS), default="trpo")
     parser.add_argument("--episodes", type=positive_int, default=5)
+    add_sampled_demos_flag(parser)
     args = parser.parse_args(argv)
     models = {
         name: LEARNERS[args.algo].load(args.root / name / "model.zip", device="cpu")
@@ -84,7 +87,9 @@ def main(argv: list[str] | None = None) -> int:
                 f"  g at θ̇ = {speed:<3g}",
                 " ".join(f"{x:6.2f}" for x in g_over_theta(reward, speed)[1]),
             )
-        print(f"  expert demonstrations: g-return {demos_g_return(reward):8.1f}")
+        which_set = "sampled" if args.sampled_demos else "deterministic"
+        demos_g = demos_g_return(reward, args.sampled_demos)
+        print(f"  expert demonstrations ({which_set}): g-return {demos_g:8.1f}")
         for which, model in models.items():
             g_ret, true_ret, speed = policy_g_return(reward, model, args.episodes)
             returns = f"g-return {g_ret:8.1f}, true {true_ret:8.1f}"

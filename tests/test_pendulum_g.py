@@ -53,3 +53,20 @@ def test_g_returns_sum_g_over_each_episodes_states(tmp_path: Path) -> None:
     np.testing.assert_allclose(g_return, np.mean(g_sums), rtol=1e-4)
     np.testing.assert_allclose(true_return, np.mean(true_sums), rtol=1e-6)
     assert 0 < speed < 8
+
+
+def test_sampled_demos_scores_the_set_of_sampled_actions(tmp_path: Path, capsys: Any) -> None:
+    linear_pendulum_reward(tmp_path / "reward.airl", [0.0, 1.0, 0.0])  # g = sin θ
+    reward = load_reward(tmp_path / "reward.airl")
+    by_hand = {}
+    for sampled in (False, True):
+        demos = load_demonstrations(demos_path("Pendulum-v1", sampled=sampled))
+        by_hand[sampled] = np.mean([ep.obs[:-1, 1].sum() for ep in demos.episodes])
+        got = pendulum_g.demos_g_return(reward, sampled)
+        np.testing.assert_allclose(got, by_hand[sampled], rtol=1e-5)
+    assert abs(by_hand[True] - by_hand[False]) > 1  # the two sets tell apart (cos θ does not)
+    # no irl/ or reopt/ model in ROOT: only the reward's own lines are printed
+    assert pendulum_g.main([str(tmp_path), "--sampled-demos"]) == 0
+    out = capsys.readouterr().out
+    assert f"expert demonstrations (sampled): g-return {by_hand[True]:8.1f}" in out
+    assert "policy:" not in out
