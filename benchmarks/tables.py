@@ -99,12 +99,14 @@ CURRENT = {
 # own (session 29), where the column's grid trains for 40k steps, an AIRL reward snapshot's; its
 # state-only row is the reward averaged over the 15 rounds of a 150k-step AIRL phase (the
 # package default since session 33), which E9 chose over the snapshot rule's round 15 on the
-# rear validation ant (step 10, session 34). The maze's AIRL rows are the package defaults'
-# again after `average_reward` became one (session 33).
+# rear validation ant (step 10, session 34), and its state-action row ran that same protocol
+# (E12, session 37), so the two AIRL rows differ in the reward's form alone. The maze's AIRL
+# rows are the package defaults' again after `average_reward` became one (session 33).
 ROWS_FROM = {
     "transfer_ant": {
         "gail": "session29/transfer_ant",
         "airl_state_only": "session33/ant_average/transfer_ant",
+        "airl_state_action": "session35/ant_average_sa/transfer_ant",
     },
     "transfer_pointmaze": {
         "airl_state_only": "session33/maze_average/transfer_pointmaze",
