@@ -8,6 +8,8 @@ on the test env (deterministic actions), as ``transfer`` scores its ``airl_*`` m
 ``--env`` re-optimises on another env instead (the training env, to tell a reward that does not
 transfer from one that does not re-optimise at all). ``--imitation ENV`` takes the learner of
 ``benchmarks.imitation``'s ENV instead of a task's, on ENV itself (Table 2's rewards).
+``--shaped`` pays f = g + γ·h(s′) − h(s) instead of g (``LearnedRewardWrapper(shaped=True)``):
+potential-based shaping by the learned h, which leaves g's optimal policy unchanged on any body.
 Resumable: the same command continues from the last checkpoint.
 """
 
@@ -38,6 +40,9 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="VecNormalize the learned reward too (the learner's observations are normalised)",
     )
+    parser.add_argument(
+        "--shaped", action="store_true", help="pay f = g + γ·h(s') − h(s), not g alone"
+    )
     parser.add_argument("--eval-episodes", type=positive_int, default=20)
     parser.add_argument("--workdir", type=Path, required=True)
     args = parser.parse_args(argv)
@@ -63,6 +68,7 @@ def main(argv: list[str] | None = None) -> int:
         normalize=normalize,
         norm_reward=args.norm_reward,
         reward=args.reward,
+        shaped=args.shaped,
         progress=False,
     )
     torch.set_num_threads(1)

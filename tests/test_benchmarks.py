@@ -773,6 +773,22 @@ def capture_phases(monkeypatch: pytest.MonkeyPatch, *modules: Any) -> list[Phase
     return phases
 
 
+def test_reopt_probe_shaped_flag_pays_f_and_is_off_by_default(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    phases = capture_phases(monkeypatch, reopt_probe)
+    env = gym.make("airl_wrappers/PointMazeValidation-v0")
+    net = RewardNet(RewardNetConfig(2, 2, state_only=True))
+    reward = save_reward_file(tmp_path / "r.airl", net, env.observation_space, env.action_space)
+    argv = [str(reward), "--task", "ant-validation-rear", "--workdir", str(tmp_path / "w")]
+    for extra in ([], ["--shaped"]):
+        with pytest.raises(_Stop):
+            reopt_probe.main([*argv, *extra])
+    assert [p.shaped for p in phases] == [False, True]
+    assert {p.env_id for p in phases} == {"airl_wrappers/ValidationAntRear-v0"}
+    assert all(p.reward == reward for p in phases)
+
+
 def test_validation_maze_and_weight_decay_reach_the_runs(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
