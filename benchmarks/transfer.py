@@ -18,6 +18,8 @@ actions, ``--eval-episodes`` episodes):
 - ``oracle``: TRPO on the test env's true reward, with the re-optimisation budget.
 - ``random``: uniform random actions on the test env.
 
+``--reopt-shaped`` re-optimises f = g + γ·h(s′) − h(s) instead of g (session 38's E13).
+
 ``--algo ppo`` makes every learner above, the oracle's included, SB3's PPO instead of TRPO.
 
 Defaults (``TASKS`` below) are the paper's where it gives them: Alg. 1's policy reward f − α
@@ -40,7 +42,8 @@ on a third maze instead (``PointMazeValidation-v0``), for choosing settings such
 others from their last checkpoint. Started once per core, the copies share the grid out (each
 takes a pair no live copy holds); the last one to finish writes the summary. ``--scale-from
 OUT/transfer_<task>`` takes the oracle's and random's finished runs from another grid whose
-settings differ in ``--gail-steps`` alone, so a GAIL row of its own reruns neither.
+settings differ only in what those two never read (``--steps``, ``--gail-steps``,
+``--reopt-shaped``), so a row of its own reruns neither.
 """
 
 from __future__ import annotations
@@ -83,7 +86,7 @@ METHODS = ("airl_state_only", "airl_state_action", "gail", "oracle", "random")
 
 # The settings that the oracle and random runs never read, so --scale-from may share them
 # between grids that differ in these alone.
-SCALE_UNREAD = frozenset({"steps", "gail_steps"})
+SCALE_UNREAD = frozenset({"steps", "gail_steps", "reopt_shaped"})
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -123,7 +126,8 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PREFIX",
         help="take the oracle's and random's finished runs from another transfer grid's outputs "
         "(OUT/transfer_<task>, as it wrote them) instead of running them again; its settings "
-        "must differ from these in nothing they read (only --gail-steps may differ)",
+        "must differ from these in nothing they read (only --steps, --gail-steps and "
+        "--reopt-shaped may differ)",
     )
     demos = parser.add_mutually_exclusive_group()
     demos.add_argument(
@@ -136,6 +140,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="trpo",
         help="every method's learner: TRPO, or SB3's PPO with the task's rollout, discount and "
         "networks (its own defaults otherwise)",
+    )
+    parser.add_argument(
+        "--reopt-shaped",
+        action="store_true",
+        help="the AIRL methods re-optimise f = g + γ·h(s') − h(s), not g: the learned h as "
+        "potential-based shaping, which leaves g's optimal policy unchanged on any body",
     )
     add_common_flags(parser)
     return parser
@@ -156,6 +166,8 @@ def settings_of(args: argparse.Namespace) -> tuple[Task, dict[str, Any]]:
         settings["gail_steps"] = args.gail_steps
     if args.algo != "trpo":
         settings["algo"] = args.algo
+    if args.reopt_shaped:  # only when given, so that the grids run without it keep their hash
+        settings["reopt_shaped"] = True
     # Only when given, so that the grids run without them keep their hash.
     if args.demos is not None:
         settings["demos"] = str(args.demos)
@@ -212,7 +224,9 @@ def make_methods(
                 policy_reward=task.policy_reward,
                 g_hidden=task.g_hidden,
             )
-            reopt = Phase(task.test_id, task.transfer_steps, reward=run / "reward.airl", **common)
+            reward = run / "reward.airl"
+            shaped = args.reopt_shaped
+            reopt = Phase(task.test_id, task.transfer_steps, reward=reward, shaped=shaped, **common)
             policy = train_phase(run / "reopt", reopt, seed + 1)  # fresh policy, other seed
             mean, std = true_return(policy, task.test_id, episodes, seed)
             steps = task.steps + task.transfer_steps
