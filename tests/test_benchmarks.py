@@ -789,32 +789,6 @@ def test_reopt_probe_shaped_flag_pays_f_and_is_off_by_default(
     assert all(p.reward == reward for p in phases)
 
 
-def test_transfer_reopt_shaped_pays_f_in_the_re_optimisation_only(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    phases: list[Phase] = []
-
-    def train(workdir: Path, phase: Phase, seed: int) -> Any:
-        phases.append(phase)
-        if phase.reward is not None:  # the re-optimisation: what the flag changes
-            raise _Stop
-
-    monkeypatch.setattr(transfer, "train_phase", train)
-    monkeypatch.setattr(transfer, "true_return", lambda *args: (0.0, 0.0))
-    for extra in ([], ["--reopt-shaped"]):
-        args = transfer.build_parser().parse_args(["--task", "pointmaze", *extra])
-        task, settings = transfer.settings_of(args)
-        assert settings.get("reopt_shaped", False) is bool(extra)  # absent: old grids' hash
-        with pytest.raises(_Stop):
-            transfer.make_methods(task, tmp_path, args)["airl_state_only"](0)
-    assert [(p.airl is not None, p.shaped) for p in phases] == [
-        (True, False),
-        (False, False),
-        (True, False),
-        (False, True),
-    ]
-
-
 def test_validation_maze_and_weight_decay_reach_the_runs(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

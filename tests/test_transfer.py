@@ -1,5 +1,5 @@
-"""benchmarks.transfer's GAIL budget and shared scale: flags that let a GAIL row of its own run
-beside a finished grid without rerunning that grid's oracle and random."""
+"""benchmarks.transfer's GAIL budget, shaped re-optimisation and shared scale: flags that let a
+row of its own run beside a finished grid without rerunning that grid's oracle and random."""
 
 from __future__ import annotations
 
@@ -17,16 +17,25 @@ class _Stop(Exception):
     pass
 
 
-def test_gail_steps_set_only_gails_phase_and_enter_the_settings_only_when_given(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def record_phases(monkeypatch: pytest.MonkeyPatch, stop_at_airl: bool = True) -> list[Phase]:
+    """Stand in for training: record each phase, then stop at the first (or, with
+    ``stop_at_airl=False``, at the re-optimisation that follows a finished AIRL phase)."""
     phases: list[Phase] = []
 
     def capture(workdir: Path, phase: Phase, seed: int) -> Any:
         phases.append(phase)
-        raise _Stop
+        if stop_at_airl or phase.airl is None:
+            raise _Stop
 
     monkeypatch.setattr(transfer, "train_phase", capture)
+    monkeypatch.setattr(transfer, "true_return", lambda *args: (0.0, 0.0))
+    return phases
+
+
+def test_gail_steps_set_only_gails_phase_and_enter_the_settings_only_when_given(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    phases = record_phases(monkeypatch)
     argv = ["--task", "ant", "--steps", "40000"]
     args = transfer.build_parser().parse_args([*argv, "--gail-steps", "2000000"])
     task, settings = transfer.settings_of(args)
@@ -38,6 +47,25 @@ def test_gail_steps_set_only_gails_phase_and_enter_the_settings_only_when_given(
             methods[method](0)
     assert [p.steps for p in phases] == [2_000_000, 40_000]
     assert phases[0].airl is not None and phases[0].airl["discriminator"] == "gail"
+
+
+def test_reopt_shaped_pays_f_in_the_re_optimisation_only_and_enters_settings_when_given(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    phases = record_phases(monkeypatch, stop_at_airl=False)
+    for extra in ([], ["--reopt-shaped"]):
+        args = transfer.build_parser().parse_args(["--task", "pointmaze", *extra])
+        task, settings = transfer.settings_of(args)
+        assert settings.get("reopt_shaped", False) is bool(extra)  # absent: old grids' hash
+        with pytest.raises(_Stop):
+            transfer.make_methods(task, tmp_path, args)["airl_state_only"](0)
+    flags = [(p.airl is not None, p.reward is not None, p.shaped) for p in phases]
+    assert flags == [
+        (True, False, False),
+        (False, True, False),
+        (True, False, False),
+        (False, True, True),
+    ]
 
 
 @pytest.mark.slow
@@ -54,6 +82,7 @@ def test_scale_from_takes_the_oracle_and_random_and_refuses_a_grid_they_would_di
     second = tmp_path / "second"
     airl_budget = [*common[:-4], "--steps", "1024", *common[-2:]]  # the oracle never reads it
     argv = [*airl_budget, "--methods", "gail", "--gail-steps", "4096", "--out", str(second)]
+    argv += ["--reopt-shaped"]  # nor that one
     argv += ["--workdir", str(tmp_path / "w2"), "--scale-from", str(first / "transfer_pointmaze")]
     capsys.readouterr()
     assert transfer.main(argv) == 0
