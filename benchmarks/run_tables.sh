@@ -121,6 +121,12 @@ RUN_OUT="$OUT/session35/ant_average_sa" run benchmarks.transfer ${ANT/--steps 40
 # Every grid above this line saved the last round's reward: average_reward did not exist
 # before session 33. A rerun skips their finished runs (and names them STALE); one that starts
 # a run afresh saves the averaged reward unless --average-reward off is added to its line.
+# Beside Table 1's ant state-only row, step 11 (session 38): step 10's averaged rewards
+# re-optimised on f = g + γ·h(s') − h(s), which E13 chose on the rear validation ant; it goes
+# beside step 10's row and replaces nothing.
+RUN_OUT="$OUT/session38/ant_shaped" run benchmarks.transfer ${ANT/--steps 40000/--steps 150000} \
+  --methods airl_state_only --reopt-shaped --scale-from "$OUT/session25/transfer_ant" \
+  --workdir runs/s38/ant_shaped
 # Table 1's maze state-only row since session 33: the package defaults with the reward averaged
 # over every round (average_reward=True), scored once on the test maze on session 8's scale.
 RUN_OUT="$OUT/session33/maze_average" run benchmarks.transfer --task pointmaze --seeds 5 \

@@ -776,7 +776,7 @@ def capture_phases(monkeypatch: pytest.MonkeyPatch, *modules: Any) -> list[Phase
 def test_reopt_probe_shaped_flag_pays_f_and_is_off_by_default(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    phases = capture_phases(monkeypatch, reopt_probe)
+    phases = capture_phases(monkeypatch, reopt_probe)  # stops before any env checks the reward
     env = gym.make("airl_wrappers/PointMazeValidation-v0")
     net = RewardNet(RewardNetConfig(2, 2, state_only=True))
     reward = save_reward_file(tmp_path / "r.airl", net, env.observation_space, env.action_space)
