@@ -108,6 +108,9 @@ RUN_OUT="$OUT/session29" run benchmarks.transfer $ANT --methods gail oracle rand
 # rule chose on the rear validation ant (session 32), scored once on the disabled ant.
 RUN_OUT="$OUT/session32/ant_R15" run benchmarks.transfer ${ANT/--steps 40000/--steps 150000} \
   --methods airl_state_only --scale-from "$OUT/session25/transfer_ant" --workdir runs/s32/ant_R15
+# The ant grids from $ANT's line to here saved the last round's reward: average_reward did not
+# exist before session 33. A rerun skips their finished runs (and names them STALE); one that
+# starts a run afresh saves the averaged reward unless --average-reward off is added to its line.
 # Table 1's ant state-only row since session 34: the same command at the package default
 # average_reward=True, so each seed's reward is the mean of its 15 rounds, which E9 chose over
 # round 15 on the rear validation ant (session 33), scored once on the disabled ant (step 10).
@@ -118,9 +121,6 @@ RUN_OUT="$OUT/session33/ant_average" run benchmarks.transfer ${ANT/--steps 40000
 # of the ant column differ only in the reward's form.
 RUN_OUT="$OUT/session35/ant_average_sa" run benchmarks.transfer ${ANT/--steps 40000/--steps 150000} \
   --methods airl_state_action --scale-from "$OUT/session25/transfer_ant" --workdir runs/s35/ant_average_sa
-# Every grid above this line saved the last round's reward: average_reward did not exist
-# before session 33. A rerun skips their finished runs (and names them STALE); one that starts
-# a run afresh saves the averaged reward unless --average-reward off is added to its line.
 # Beside Table 1's ant state-only row, step 11 (session 38): step 10's averaged rewards
 # re-optimised on f = g + γ·h(s') − h(s), which E13 chose on the rear validation ant; it goes
 # beside step 10's row and replaces nothing.
