@@ -166,9 +166,9 @@ def settings_of(args: argparse.Namespace) -> tuple[Task, dict[str, Any]]:
         settings["gail_steps"] = args.gail_steps
     if args.algo != "trpo":
         settings["algo"] = args.algo
-    if args.reopt_shaped:  # only when given, so that the grids run without it keep their hash
-        settings["reopt_shaped"] = True
     # Only when given, so that the grids run without them keep their hash.
+    if args.reopt_shaped:
+        settings["reopt_shaped"] = True
     if args.demos is not None:
         settings["demos"] = str(args.demos)
     if args.sampled_demos:
@@ -224,8 +224,7 @@ def make_methods(
                 policy_reward=task.policy_reward,
                 g_hidden=task.g_hidden,
             )
-            reward = run / "reward.airl"
-            shaped = args.reopt_shaped
+            reward, shaped = run / "reward.airl", args.reopt_shaped
             reopt = Phase(task.test_id, task.transfer_steps, reward=reward, shaped=shaped, **common)
             policy = train_phase(run / "reopt", reopt, seed + 1)  # fresh policy, other seed
             mean, std = true_return(policy, task.test_id, episodes, seed)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import subprocess
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -103,6 +104,28 @@ def linear_pendulum_reward(
         layer.bias.zero_()
     path.parent.mkdir(parents=True, exist_ok=True)
     return save_reward_file(path, net, env.observation_space, env.action_space, extra)
+
+
+class StopPhase(Exception):
+    """Raised by `capture_phases`'s stand-in for train_phase once it has seen its phase."""
+
+
+def capture_phases(
+    monkeypatch: pytest.MonkeyPatch, *modules: Any, stop: Callable[[Any], bool] = lambda _: True
+) -> list[Any]:
+    """Replace ``train_phase`` in ``modules`` by a stand-in that records each phase and raises
+    `StopPhase` at the first one ``stop`` accepts (by default the first of all); the phases it
+    lets pass return None, as if trained."""
+    phases: list[Any] = []
+
+    def capture(workdir: Path, phase: Any, seed: int) -> Any:
+        phases.append(phase)
+        if stop(phase):
+            raise StopPhase
+
+    for module in modules:
+        monkeypatch.setattr(module, "train_phase", capture)
+    return phases
 
 
 def resumed_callback(

@@ -50,7 +50,7 @@ from benchmarks import (
 from benchmarks.grid import NO_AIRL, Grid, changed_defaults
 from benchmarks.maze_metrics import arena, reward_metrics
 from benchmarks.phases import Phase, read_curve, train_phase
-from tests.conftest import linear_pendulum_reward
+from tests.conftest import StopPhase, capture_phases, linear_pendulum_reward
 
 SUMMARY_KEYS = {"mean", "std", "normalized", "seeds", "steps"}
 
@@ -137,7 +137,7 @@ def test_ant_tasks_are_the_authors_ant_and_the_earlier_gymnasium_pair(
     args = transfer.build_parser().parse_args(["--task", "ant-gymnasium"])
     task, settings = transfer.settings_of(args)
     assert settings["train_id"] == pair[0]
-    with pytest.raises(_Stop):
+    with pytest.raises(StopPhase):
         transfer.make_methods(task, tmp_path, args)["airl_state_only"](0)
     assert phases[0].env_id == pair[0] and phases[0].airl is not None
     assert phases[0].airl["demonstrations"] == str(demos_path(pair[0]))
@@ -756,23 +756,6 @@ def test_manifest_table_says_how_each_set_was_made_and_shipped(tmp_path: Path) -
     )
 
 
-class _Stop(Exception):
-    """Raised by a stand-in for train_phase once it has seen the phase it was given."""
-
-
-def capture_phases(monkeypatch: pytest.MonkeyPatch, *modules: Any) -> list[Phase]:
-    """Replace ``train_phase`` in ``modules`` by a stand-in that records its phase and stops."""
-    phases: list[Phase] = []
-
-    def capture(workdir: Path, phase: Phase, seed: int) -> Any:
-        phases.append(phase)
-        raise _Stop
-
-    for module in modules:
-        monkeypatch.setattr(module, "train_phase", capture)
-    return phases
-
-
 def test_reopt_probe_shaped_flag_pays_f_and_is_off_by_default(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -782,7 +765,7 @@ def test_reopt_probe_shaped_flag_pays_f_and_is_off_by_default(
     reward = save_reward_file(tmp_path / "r.airl", net, env.observation_space, env.action_space)
     argv = [str(reward), "--task", "ant-validation-rear", "--workdir", str(tmp_path / "w")]
     for extra in ([], ["--shaped"]):
-        with pytest.raises(_Stop):
+        with pytest.raises(StopPhase):
             reopt_probe.main([*argv, *extra])
     assert [p.shaped for p in phases] == [False, True]
     assert {p.env_id for p in phases} == {"airl_wrappers/ValidationAntRear-v0"}
@@ -802,10 +785,10 @@ def test_validation_maze_and_weight_decay_reach_the_runs(
     # Not given, it is not in the settings: the grids finished without it keep their hash.
     _, plain = transfer.settings_of(transfer.build_parser().parse_args(["--task", "pointmaze"]))
     assert "disc_weight_decay" not in plain
-    with pytest.raises(_Stop):
+    with pytest.raises(StopPhase):
         transfer.make_methods(task, tmp_path, args)["airl_state_only"](0)
     argv = ["--env", "Pendulum-v1", "--methods", "gail", "--disc-weight-decay", "0.02"]
-    with pytest.raises(_Stop):
+    with pytest.raises(StopPhase):
         imitation.main([*argv, "--workdir", str(tmp_path / "im"), "--no-progress"])
     assert [p.airl["disc_weight_decay"] for p in phases if p.airl] == [0.01, 0.02]
     assert phases[0].env_id == task.train_id
@@ -817,7 +800,7 @@ def test_imitation_sampled_demos_train_on_that_set_in_their_own_grid(
     phases = capture_phases(monkeypatch, imitation)
     argv = ["--env", "Pendulum-v1", "--methods", "gail", "--no-progress"]
     for extra in ([], ["--sampled-demos"]):
-        with pytest.raises(_Stop):
+        with pytest.raises(StopPhase):
             imitation.main([*argv, *extra, "--workdir", str(tmp_path / f"im{len(extra)}")])
     default, sampled = (p.airl["demonstrations"] for p in phases if p.airl)
     assert (default, sampled) == (
@@ -829,7 +812,7 @@ def test_imitation_sampled_demos_train_on_that_set_in_their_own_grid(
     want = manifest()["Pendulum-v1:sampled"]["demo_return_mean"]
     assert stored[1]["demonstrations"]["return"] == want  # the grid is of this set
     # --demos-set NAME takes the manifest key ENV:NAME: here the same set, the same grid.
-    with pytest.raises(_Stop):
+    with pytest.raises(StopPhase):
         imitation.main([*argv, "--demos-set", "sampled", "--workdir", str(tmp_path / "im1")])
     assert phases[-1].airl is not None and phases[-1].airl["demonstrations"] == sampled
 
@@ -842,7 +825,7 @@ def test_imitation_demos_file_trains_on_it_against_its_own_return(
     mine = Demonstrations(mine.episodes[:3])
     path = mine.save(tmp_path / "mine.npz")
     argv = ["--env", "Pendulum-v1", "--methods", "gail", "--no-progress"]
-    with pytest.raises(_Stop):
+    with pytest.raises(StopPhase):
         imitation.main([*argv, "--demos-file", str(path), "--workdir", str(tmp_path / "im")])
     assert phases[-1].airl is not None and phases[-1].airl["demonstrations"] == str(path)
     stored = json.loads((tmp_path / "im" / "settings.json").read_text())["demonstrations"]
@@ -913,7 +896,7 @@ def test_discriminator_flags_reach_the_runs(
     expected = {"obs_scaling": "none", "disc_grad_penalty": 0.001, "disc_updates": None}
     expected |= {"disc_sample_ratio": 0.5, "replay_current_share": 0.5, "log_pi": "clipped"}
     assert {k: settings[k] for k in expected} == expected
-    with pytest.raises(_Stop):
+    with pytest.raises(StopPhase):
         transfer.make_methods(task, tmp_path, args)["airl_state_only"](0)
     assert phases[0].airl is not None
     assert {k: phases[0].airl[k] for k in expected} == expected

@@ -10,32 +10,13 @@ from typing import Any
 import pytest
 
 from benchmarks import transfer
-from benchmarks.phases import Phase
-
-
-class _Stop(Exception):
-    pass
-
-
-def record_phases(monkeypatch: pytest.MonkeyPatch, stop_at_airl: bool = True) -> list[Phase]:
-    """Stand in for training: record each phase, then stop at the first (or, with
-    ``stop_at_airl=False``, at the re-optimisation that follows a finished AIRL phase)."""
-    phases: list[Phase] = []
-
-    def capture(workdir: Path, phase: Phase, seed: int) -> Any:
-        phases.append(phase)
-        if stop_at_airl or phase.airl is None:
-            raise _Stop
-
-    monkeypatch.setattr(transfer, "train_phase", capture)
-    monkeypatch.setattr(transfer, "true_return", lambda *args: (0.0, 0.0))
-    return phases
+from tests.conftest import StopPhase, capture_phases
 
 
 def test_gail_steps_set_only_gails_phase_and_enter_the_settings_only_when_given(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    phases = record_phases(monkeypatch)
+    phases = capture_phases(monkeypatch, transfer)
     argv = ["--task", "ant", "--steps", "40000"]
     args = transfer.build_parser().parse_args([*argv, "--gail-steps", "2000000"])
     task, settings = transfer.settings_of(args)
@@ -43,7 +24,7 @@ def test_gail_steps_set_only_gails_phase_and_enter_the_settings_only_when_given(
     assert settings == plain | {"gail_steps": 2_000_000}  # without it, the old grids' hash
     methods = transfer.make_methods(task, tmp_path, args)
     for method in ("gail", "airl_state_only"):
-        with pytest.raises(_Stop):
+        with pytest.raises(StopPhase):
             methods[method](0)
     assert [p.steps for p in phases] == [2_000_000, 40_000]
     assert phases[0].airl is not None and phases[0].airl["discriminator"] == "gail"
@@ -52,12 +33,14 @@ def test_gail_steps_set_only_gails_phase_and_enter_the_settings_only_when_given(
 def test_reopt_shaped_pays_f_in_the_re_optimisation_only_and_enters_settings_when_given(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    phases = record_phases(monkeypatch, stop_at_airl=False)
+    # stop at the re-optimisation, after an AIRL phase let pass and scored as 0
+    phases = capture_phases(monkeypatch, transfer, stop=lambda phase: phase.airl is None)
+    monkeypatch.setattr(transfer, "true_return", lambda *args: (0.0, 0.0))
     for extra in ([], ["--reopt-shaped"]):
         args = transfer.build_parser().parse_args(["--task", "pointmaze", *extra])
         task, settings = transfer.settings_of(args)
         assert settings.get("reopt_shaped", False) is bool(extra)  # absent: old grids' hash
-        with pytest.raises(_Stop):
+        with pytest.raises(StopPhase):
             transfer.make_methods(task, tmp_path, args)["airl_state_only"](0)
     flags = [(p.airl is not None, p.reward is not None, p.shaped) for p in phases]
     assert flags == [
