@@ -43,7 +43,8 @@ others from their last checkpoint. Started once per core, the copies share the g
 takes a pair no live copy holds); the last one to finish writes the summary. ``--scale-from
 OUT/transfer_<task>`` takes the oracle's and random's finished runs from another grid whose
 settings differ only in what those two never read (``--steps``, ``--gail-steps``,
-``--reopt-shaped``), so a row of its own reruns neither.
+``--reopt-shaped``, the demonstrations, and the reward's and discriminator's flags), so a row of
+its own reruns neither.
 """
 
 from __future__ import annotations
@@ -63,6 +64,7 @@ import torch
 import airl_wrappers.envs  # noqa: F401  (registers the maze and ant envs)
 from airl_wrappers.data import demos_key, demos_path
 from benchmarks.common import (
+    AIRL_FLAGS,
     FIXED_AIRL_KWARGS,
     Record,
     add_common_flags,
@@ -85,8 +87,12 @@ METHODS = ("airl_state_only", "airl_state_action", "gail", "oracle", "random")
 
 
 # The settings that the oracle and random runs never read, so --scale-from may share them
-# between grids that differ in these alone.
-SCALE_UNREAD = frozenset({"steps", "gail_steps", "reopt_shaped"})
+# between grids that differ in these alone: the reward-learning phases' budget, reward and
+# discriminator, the demonstrations and how a learned reward is paid.
+SCALE_UNREAD = frozenset(
+    {"steps", "gail_steps", "reopt_shaped", "demos"}
+    | {"policy_reward", "entropy_weight", "g_hidden", *AIRL_FLAGS}
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -51,6 +51,31 @@ def test_reopt_shaped_pays_f_in_the_re_optimisation_only_and_enters_settings_whe
     ]
 
 
+def test_the_oracle_and_random_read_none_of_the_settings_scale_from_may_differ_in(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    phases = capture_phases(monkeypatch, transfer)
+    seen = []
+    monkeypatch.setattr(transfer, "true_return", lambda policy, *args: seen.append(args) or (0, 0))
+    plain = ["--task", "ant"]
+    changed = [*plain, "--steps", "1000", "--gail-steps", "2000", "--reopt-shaped"]
+    changed += ["--policy-reward", "f", "--entropy-weight", "0.5", "--g-hidden", "8"]
+    changed += ["--disc-grad-penalty", "0.01", "--obs-scaling", "none", "--sampled-demos"]
+    settings = []
+    for argv in (plain, changed):
+        args = transfer.build_parser().parse_args(argv)
+        task, grid_settings = transfer.settings_of(args)
+        settings.append(grid_settings)
+        methods = transfer.make_methods(task, tmp_path / str(len(settings)), args)
+        with pytest.raises(StopPhase):
+            methods["oracle"](0)
+        methods["random"](0)
+    differ = {k for k in {*settings[0], *settings[1]} if settings[0].get(k) != settings[1].get(k)}
+    assert {"disc_grad_penalty", "entropy_weight", "demos"} <= differ <= transfer.SCALE_UNREAD
+    assert phases[0] == phases[1] and phases[0].airl is None and phases[0].reward is None
+    assert seen[0] == seen[1]  # random's scoring too
+
+
 @pytest.mark.slow
 def test_scale_from_takes_the_oracle_and_random_and_refuses_a_grid_they_would_differ_in(
     tmp_path: Path, capsys: Any
