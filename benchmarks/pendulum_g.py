@@ -25,6 +25,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from airl_wrappers import LearnedReward, load_demonstrations, load_reward
 from airl_wrappers.data import demos_path
 from benchmarks.common import LEARNERS, add_sampled_demos_flag, positive_int
+from benchmarks.phases import walk_episodes
 
 
 def g_over_theta(reward: LearnedReward, speed: float, n: int = 9) -> tuple[np.ndarray, np.ndarray]:
@@ -45,22 +46,11 @@ def policy_g_return(
     reward: LearnedReward, model: BaseAlgorithm, episodes: int = 5
 ) -> tuple[float, float, float]:
     """(mean g-return, mean true return, mean |θ̇|) of ``model`` on Pendulum-v1."""
-    env = gym.make("Pendulum-v1")
-    g_returns, true_returns, speeds = [], [], []
-    for i in range(episodes):
-        obs, _ = env.reset(seed=100 + i)
-        g_sum = true_sum = 0.0
-        done = False
-        while not done:
-            action, _ = model.predict(obs, deterministic=True)
-            g_sum += float(reward.g(obs[None])[0])
-            speeds.append(abs(float(obs[2])))
-            obs, true_reward, terminated, truncated, _ = env.step(action)
-            true_sum += float(true_reward)
-            done = terminated or truncated
-        g_returns.append(g_sum)
-        true_returns.append(true_sum)
-    return float(np.mean(g_returns)), float(np.mean(true_returns)), float(np.mean(speeds))
+    walked = walk_episodes(model, gym.make("Pendulum-v1"), episodes, first_seed=100)
+    g_returns = [float(reward.g(obs.astype(np.float32)).sum()) for obs, _ in walked]
+    true_returns = [float(rewards.sum()) for _, rewards in walked]
+    speed = np.abs(np.concatenate([obs[:, 2] for obs, _ in walked])).mean()
+    return float(np.mean(g_returns)), float(np.mean(true_returns)), float(speed)
 
 
 def main(argv: list[str] | None = None) -> int:

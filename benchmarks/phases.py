@@ -275,15 +275,28 @@ def episode_returns(
     policy: Any, env: gym.Env[Any, Any], episodes: int, seed: int
 ) -> tuple[float, float]:
     """Mean and std of the undiscounted return of ``episodes`` deterministic episodes in ``env``."""
-    returns = []
+    # Evaluation starts are seeded apart from every training seed.
+    walked = walk_episodes(policy, env, episodes, 10_000 + 1000 * seed)
+    returns = [rewards.sum() for _, rewards in walked]
+    return float(np.mean(returns)), float(np.std(returns))
+
+
+def walk_episodes(
+    policy: Any, env: gym.Env[Any, Any], episodes: int, first_seed: int
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per episode, the observations ``policy`` acted on (deterministic actions) and the rewards
+    ``env`` paid, one row each a step; episode i resets with seed ``first_seed + i``. Closes
+    ``env``."""
+    walked = []
     for i in range(episodes):
-        # Evaluation starts are seeded apart from every training seed.
-        obs, _ = env.reset(seed=10_000 + 1000 * seed + i)
-        total, over = 0.0, False
+        obs, _ = env.reset(seed=first_seed + i)
+        seen, paid, over = [], [], False
         while not over:
             action, _ = policy.predict(obs, deterministic=True)
+            seen.append(obs)
             obs, reward, terminated, truncated, _ = env.step(action)
-            total, over = total + float(reward), terminated or truncated
-        returns.append(total)
+            paid.append(float(reward))
+            over = terminated or truncated
+        walked.append((np.asarray(seen), np.asarray(paid)))
     env.close()
-    return float(np.mean(returns)), float(np.std(returns))
+    return walked

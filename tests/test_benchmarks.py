@@ -286,6 +286,25 @@ def test_learned_return_sums_the_reward_files_g_over_each_pre_step_state(tmp_pat
     np.testing.assert_allclose([mean, std], [np.mean(sums), np.std(sums)], rtol=1e-4)
 
 
+def test_walk_episodes_keeps_each_pre_step_observation_and_stops_at_a_termination() -> None:
+    from benchmarks.phases import walk_episodes
+
+    class Push:
+        def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[int, None]:
+            return 1, None  # CartPole falls right within a few dozen steps
+
+    walked = walk_episodes(Push(), gym.make("CartPole-v1"), 2, first_seed=7)
+    env = gym.make("CartPole-v1")
+    for i, (obs, rewards) in enumerate(walked):
+        first, _ = env.reset(seed=7 + i)
+        np.testing.assert_array_equal(obs[0], first)
+        length = 0
+        while not env.step(1)[2]:
+            length += 1
+        assert len(obs) == len(rewards) == length + 1 < 500  # the terminating step is a row
+        np.testing.assert_array_equal(rewards, 1.0)
+
+
 @pytest.mark.slow
 def test_defaults_score_the_learner_the_learned_reward_ranks_first(tmp_path: Path) -> None:
     argv = ["--steps", "2048", "--reopt-learners", "2", "--eval-episodes", "2", "--no-progress"]
