@@ -47,8 +47,8 @@ def policy_g_return(
 ) -> tuple[float, float, float]:
     """(mean g-return, mean true return, mean |θ̇|) of ``model`` on Pendulum-v1."""
     walked = walk_episodes(model, gym.make("Pendulum-v1"), episodes, first_seed=100)
-    g_returns = [float(reward.g(obs.astype(np.float32)).sum()) for obs, _ in walked]
-    true_returns = [float(rewards.sum()) for _, rewards in walked]
+    g_returns = [reward.g(obs.astype(np.float32)).astype(np.float64).sum() for obs, _ in walked]
+    true_returns = [sum(rewards.tolist()) for _, rewards in walked]
     speed = np.abs(np.concatenate([obs[:, 2] for obs, _ in walked])).mean()
     return float(np.mean(g_returns)), float(np.mean(true_returns)), float(speed)
 

@@ -277,7 +277,7 @@ def episode_returns(
     """Mean and std of the undiscounted return of ``episodes`` deterministic episodes in ``env``."""
     # Evaluation starts are seeded apart from every training seed.
     walked = walk_episodes(policy, env, episodes, 10_000 + 1000 * seed)
-    returns = [rewards.sum() for _, rewards in walked]
+    returns = [sum(rewards.tolist()) for _, rewards in walked]  # in step order, as paid
     return float(np.mean(returns)), float(np.std(returns))
 
 
