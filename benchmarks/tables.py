@@ -40,6 +40,7 @@ PAPER_IMITATION = {
 LABELS = {
     "airl_state_action": "AIRL, state-action",
     "airl_state_only": "AIRL, state-only",
+    "airl_state_only_f": "AIRL, state-only, re-optimised on f",
     "gail": "GAIL",
     "oracle": "TRPO, true reward",
     "trpo": "TRPO, true reward (same budget)",
@@ -101,12 +102,15 @@ CURRENT = {
 # package default since session 33), which E9 chose over the snapshot rule's round 15 on the
 # rear validation ant (step 10, session 34), and its state-action row ran that same protocol
 # (E12, session 37), so the two AIRL rows differ in the reward's form alone. The maze's AIRL
-# rows are the package defaults' again after `average_reward` became one (session 33).
-ROWS_FROM = {
+# rows are the package defaults' again after `average_reward` became one (session 33). A row
+# named (grid, method) takes that grid's method under a row name of its own: step 11's
+# state-only rewards re-optimised on f (session 39), beside step 10's, which they replace not.
+ROWS_FROM: dict[str, dict[str, str | tuple[str, str]]] = {
     "transfer_ant": {
         "gail": "session29/transfer_ant",
         "airl_state_only": "session33/ant_average/transfer_ant",
         "airl_state_action": "session35/ant_average_sa/transfer_ant",
+        "airl_state_only_f": ("session38/ant_shaped/transfer_ant", "airl_state_only"),
     },
     "transfer_pointmaze": {
         "airl_state_only": "session33/maze_average/transfer_pointmaze",
@@ -125,13 +129,14 @@ def _load(directory: Path, name: str, current: bool) -> tuple[dict[str, Any], st
             late = "" if candidate == stem else f" (the first grid; `{stem}.json` not written yet)"
             summary, source = dict(json.loads(path.read_text())), f"`{candidate}.json`{late}"
             break
-    for method, other in (ROWS_FROM.get(name, {}) if current and summary else {}).items():
+    for method, spec in (ROWS_FROM.get(name, {}) if current and summary else {}).items():
+        other, taken = spec if isinstance(spec, tuple) else (spec, method)
         path = directory / f"{other}.json"
         rows = json.loads(path.read_text()) if path.is_file() else {}
         summary.pop(method, None)  # the column's own grid ran another experiment, if any
-        if method in rows:
-            summary[method] = rows[method]
-        late = "" if method in rows else " (not written yet)"
+        if taken in rows:
+            summary[method] = rows[taken]
+        late = "" if taken in rows else " (not written yet)"
         source += f", its {method} row from `{other}.json`{late}"
     return summary, source
 
@@ -147,7 +152,8 @@ def render(directory: Path, current: bool = True) -> str:
     each table names the file each column was read from."""
     transfer = {task: _load(directory, f"transfer_{task}", current) for task in PAPER_TRANSFER}
     imitation = {env: _load(directory, f"imitation_{env}", current) for env in PAPER_IMITATION}
-    methods_1 = ["airl_state_action", "airl_state_only", "gail", "oracle", "random"]
+    methods_1 = ["airl_state_action", "airl_state_only", "airl_state_only_f", "gail", "oracle"]
+    methods_1 += ["random"]
     methods_2 = ["gail", "airl_state_action", "airl_state_only", "trpo", "expert", "random"]
     ours_1 = {task: summary for task, (summary, _) in transfer.items()}
     ours_2 = {env: summary for env, (summary, _) in imitation.items()}

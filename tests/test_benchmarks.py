@@ -699,6 +699,14 @@ def test_tables_put_our_summary_beside_the_papers_numbers(tmp_path: Path) -> Non
     assert "| GAIL, policy transfer | -27.00 ± 10.00 (0.90) | -29.90 | -30.00 ± 10.00" in text
     assert "| TRPO, true reward | — | -8.45 | 400.00 ± 10.00" in text
     assert f"ant: `{ant_current}.json`, its gail row from `session29/" in text
+    # A row under a name of its own takes another grid's method and replaces no row.
+    shaped = tmp_path / "session38" / "ant_shaped"
+    shaped.mkdir(parents=True)
+    (shaped / "transfer_ant.json").write_text(json.dumps({"airl_state_only": new}))
+    text = tables.render(tmp_path)
+    assert "| AIRL, state-only, re-optimised on f | — | — | -27.00 ± 10.00 (0.90) | — |" in text
+    assert "its airl_state_only_f row from `session38/ant_shaped/transfer_ant.json`." in text
+    assert "| AIRL, state-only | — | -8.82 | — | 130.30 |" in text  # step 10's row not written
     # --first: the first grids' top-level summaries, whatever CURRENT names.
     first = tables.render(tmp_path, current=False)
     assert "| GAIL, policy transfer | -30.00 ± 10.00" in first
