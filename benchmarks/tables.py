@@ -104,7 +104,8 @@ CURRENT = {
 # (E12, session 37), so the two AIRL rows differ in the reward's form alone. The maze's AIRL
 # rows are the package defaults' again after `average_reward` became one (session 33). A row
 # named (grid, method) takes that grid's method under a row name of its own: step 11's
-# state-only rewards re-optimised on f (session 39), beside step 10's, which they replace not.
+# state-only rewards re-optimised on f (session 39), beside step 10's row, which it does not
+# replace.
 ROWS_FROM: dict[str, dict[str, str | tuple[str, str]]] = {
     "transfer_ant": {
         "gail": "session29/transfer_ant",
