@@ -132,8 +132,8 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PREFIX",
         help="take the oracle's and random's finished runs from another transfer grid's outputs "
         "(OUT/transfer_<task>, as it wrote them) instead of running them again; its settings "
-        "must differ from these in nothing they read (only --steps, --gail-steps and "
-        "--reopt-shaped may differ)",
+        "must differ from these in nothing they read (the AIRL and GAIL budgets, "
+        "--reopt-shaped, the demonstrations and the reward's and discriminator's flags may)",
     )
     demos = parser.add_mutually_exclusive_group()
     demos.add_argument(
