@@ -100,6 +100,10 @@ ENVS: dict[str, EnvConfig] = {
     "HalfCheetah-v5": EnvConfig(1_000_000, 1, MUJOCO_TRPO, 0.1, "f", (), True),
     "Swimmer-v5": EnvConfig(1_000_000, 1, MUJOCO_TRPO | {"gamma": 0.9999}, 0.1, "f", (), True),
     "Ant-v5": EnvConfig(1_000_000, 1, MUJOCO_TRPO, 0.1, "f", (), True),
+    # A selection env for swimmers (no table): Swimmer-v5's settings on a longer-tailed body.
+    "airl_wrappers/ValidationSwimmer-v0": EnvConfig(
+        1_000_000, 1, MUJOCO_TRPO | {"gamma": 0.9999}, 0.1, "f", (), True
+    ),
     # A selection env for absorbing-state settings (no table): its demonstrations come from
     # ``benchmarks.terminating_ant`` through --demos-file, and its budget is Ant-v5's.
     "airl_wrappers/TerminatingAnt-v0": EnvConfig(1_000_000, 1, MUJOCO_TRPO, 0.1, "f", (), True),

@@ -16,7 +16,7 @@ from gymnasium.utils.env_checker import check_env
 mujoco = pytest.importorskip("mujoco")
 
 import airl_wrappers.envs as airl_envs  # noqa: E402
-from airl_wrappers.envs import ant, ant_gymnasium, point_maze  # noqa: E402
+from airl_wrappers.envs import ant, ant_gymnasium, point_maze, swimmer  # noqa: E402
 
 MAZE_TRAIN = "airl_wrappers/PointMazeTrain-v0"
 MAZE_TEST = "airl_wrappers/PointMazeTest-v0"
@@ -29,8 +29,17 @@ MAZE_MIDDLE = "airl_wrappers/PointMazeValidationMiddle-v0"
 VALIDATION_ANT = "airl_wrappers/ValidationAnt-v0"
 REAR_ANT = "airl_wrappers/ValidationAntRear-v0"
 TERMINATING_ANT = "airl_wrappers/TerminatingAnt-v0"
+VALIDATION_SWIMMER = "airl_wrappers/ValidationSwimmer-v0"
 ANTS = (ANT, DISABLED_ANT, VALIDATION_ANT, REAR_ANT, GYM_ANT, GYM_DISABLED_ANT)
-ALL_IDS = (MAZE_TRAIN, MAZE_TEST, MAZE_VALIDATION, MAZE_MIDDLE, *ANTS, TERMINATING_ANT)
+ALL_IDS = (
+    MAZE_TRAIN,
+    MAZE_TEST,
+    MAZE_VALIDATION,
+    MAZE_MIDDLE,
+    *ANTS,
+    TERMINATING_ANT,
+    VALIDATION_SWIMMER,
+)
 
 # Waypoints through the gap at the left end (x ~ 0.05) or the right end (x ~ 0.5, or 0.56 at
 # the far right) of the barrier at y = 0.3, or right of the goal (x ~ 0.425), then to the
@@ -215,6 +224,7 @@ def test_maze_reward_is_negative_distance_minus_control_cost() -> None:
         (MAZE_VALIDATION, 100),
         (MAZE_MIDDLE, 100),
         *((env_id, 500) for env_id in ANTS),
+        (VALIDATION_SWIMMER, 1000),
     ],
 )
 def test_fixed_horizon_without_termination(env_id: str, horizon: int) -> None:
@@ -530,7 +540,7 @@ def test_gymnasium_disabled_ant_xml_rejects_unexpected_models() -> None:
         ant_gymnasium.disabled_ant_xml("<mujoco><worldbody/></mujoco>")
 
 
-@pytest.mark.parametrize("env_id", [MAZE_TRAIN, DISABLED_ANT, GYM_DISABLED_ANT])
+@pytest.mark.parametrize("env_id", [MAZE_TRAIN, DISABLED_ANT, GYM_DISABLED_ANT, VALIDATION_SWIMMER])
 def test_pickle_round_trip_keeps_configuration(env_id: str) -> None:
     env: Any = gym.make(env_id).unwrapped
     clone = pickle.loads(pickle.dumps(env))
@@ -551,3 +561,36 @@ def test_authors_ant_upside_down_rests_above_0_2_and_is_not_charged() -> None:
     penalties = [env.step(ZERO_ACTION)[4]["reward_low_torso"] for _ in range(40)]
     assert base.data.xmat[1][8] < -0.95  # still upside down (torso z axis points down)
     assert 0.25 < base.data.qpos[2] < 0.3 and penalties == [0.0] * 40
+
+
+# --- the held-out swimmer (ValidationSwimmer-v0): Swimmer-v5 with a 1.5-long tail -------------
+
+
+def test_validation_swimmer_is_swimmer_v5_but_for_a_longer_heavier_tail() -> None:
+    held_out: Any = gym.make(VALIDATION_SWIMMER).unwrapped
+    base: Any = gym.make("Swimmer-v5").unwrapped
+    assert held_out.observation_space == base.observation_space
+    assert held_out.action_space == base.action_space
+    tail = held_out.model.body("back").id
+    # Capsules of radius 0.1 and density 1000: mass = 1000·π·0.1²·(length + 4/3·0.1).
+    np.testing.assert_allclose(
+        held_out.model.body_mass[tail], 1000 * np.pi * 0.01 * (1.5 + 0.4 / 3), rtol=1e-6
+    )
+    np.testing.assert_allclose(base.model.body_mass[tail], 1000 * np.pi * 0.01 * (1 + 0.4 / 3))
+    others = [i for i in range(base.model.nbody) if i != tail]
+    np.testing.assert_array_equal(held_out.model.body_mass[others], base.model.body_mass[others])
+    np.testing.assert_array_equal(held_out.model.actuator_gear, base.model.actuator_gear)
+    # The same reset and reward for the same seed and actions, until the tail's dynamics differ.
+    first, other = held_out.reset(seed=3)[0], base.reset(seed=3)[0]
+    np.testing.assert_array_equal(first, other)
+    action = np.array([0.5, -0.5], dtype=np.float32)
+    _, r_held, *_ = held_out.step(action)
+    obs_held = held_out.step(action)[0]
+    _, r_base, *_ = base.step(action)
+    obs_base = base.step(action)[0]
+    assert np.isfinite(r_held) and not np.allclose(obs_held, obs_base)
+
+
+def test_longer_tail_xml_rejects_an_unexpected_model() -> None:
+    with pytest.raises(ValueError, match="'back' body"):
+        swimmer.longer_tail_xml("<mujoco><worldbody/></mujoco>")

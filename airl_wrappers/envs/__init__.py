@@ -22,6 +22,7 @@ id                                              horizon  what
 ``airl_wrappers/ValidationAnt-v0``              500      one +y leg crippled (selection)
 ``airl_wrappers/ValidationAntRear-v0``          500      both -x legs crippled (selection)
 ``airl_wrappers/TerminatingAnt-v0``             500      Ant-v0 ending outside z 0.2-1 (selection)
+``airl_wrappers/ValidationSwimmer-v0``          1000     Swimmer-v5, tail 1.5 long (selection)
 ``airl_wrappers/AntGymnasium-v0``               500      earlier Ant-v0: on Ant-v5, gear 150
 ``airl_wrappers/DisabledAntGymnasium-v0``       500      earlier DisabledAnt-v0 (gear 150 -> 5)
 ==============================================  =======  =========================================
@@ -76,6 +77,12 @@ _SPECS: dict[str, tuple[str, int, dict[str, Any]]] = {
         "airl_wrappers.envs.ant:AuthorsAntEnv",
         500,
         {"terminate_when_unhealthy": True},
+    ),
+    # For choices about swimmers that must not look at Swimmer-v5, Table 2's env.
+    "airl_wrappers/ValidationSwimmer-v0": (
+        "airl_wrappers.envs.swimmer:ValidationSwimmerEnv",
+        1000,
+        {},
     ),
     # The ids the two ants above had until they became the authors' ant: the shipped
     # demonstrations and results of that time were made on these.
