@@ -105,6 +105,9 @@ EXPERTS: dict[str, ExpertConfig] = {
     "airl_wrappers/ValidationSwimmer-v0": ExpertConfig(
         "trpo", 500_000, 2, {"gamma": 0.9999, "n_steps": 1024}, 100, entropy_weight=0.01
     ),
+    "airl_wrappers/ValidationSwimmerShort-v0": ExpertConfig(
+        "trpo", 500_000, 2, {"gamma": 0.9999, "n_steps": 1024}, 100, entropy_weight=0.01
+    ),
     "airl_wrappers/PointMazeTrain-v0": ExpertConfig("trpo", 300_000, 4, {"n_steps": 512}),
     # Extra sets of sampled actions (issue 14) beside the deterministic ones the package
     # defaults were chosen on. SAC is entropy-regularised by construction; the maze's

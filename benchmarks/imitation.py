@@ -104,6 +104,9 @@ ENVS: dict[str, EnvConfig] = {
     "airl_wrappers/ValidationSwimmer-v0": EnvConfig(
         1_000_000, 1, MUJOCO_TRPO | {"gamma": 0.9999}, 0.1, "f", (), True
     ),
+    "airl_wrappers/ValidationSwimmerShort-v0": EnvConfig(
+        1_000_000, 1, MUJOCO_TRPO | {"gamma": 0.9999}, 0.1, "f", (), True
+    ),
     # A selection env for absorbing-state settings (no table): its demonstrations come from
     # ``benchmarks.terminating_ant`` through --demos-file, and its budget is Ant-v5's.
     "airl_wrappers/TerminatingAnt-v0": EnvConfig(1_000_000, 1, MUJOCO_TRPO, 0.1, "f", (), True),

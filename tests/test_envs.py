@@ -30,6 +30,7 @@ VALIDATION_ANT = "airl_wrappers/ValidationAnt-v0"
 REAR_ANT = "airl_wrappers/ValidationAntRear-v0"
 TERMINATING_ANT = "airl_wrappers/TerminatingAnt-v0"
 VALIDATION_SWIMMER = "airl_wrappers/ValidationSwimmer-v0"
+SHORT_SWIMMER = "airl_wrappers/ValidationSwimmerShort-v0"
 ANTS = (ANT, DISABLED_ANT, VALIDATION_ANT, REAR_ANT, GYM_ANT, GYM_DISABLED_ANT)
 ALL_IDS = (
     MAZE_TRAIN,
@@ -39,6 +40,7 @@ ALL_IDS = (
     *ANTS,
     TERMINATING_ANT,
     VALIDATION_SWIMMER,
+    SHORT_SWIMMER,
 )
 
 # Waypoints through the gap at the left end (x ~ 0.05) or the right end (x ~ 0.5, or 0.56 at
@@ -225,6 +227,7 @@ def test_maze_reward_is_negative_distance_minus_control_cost() -> None:
         (MAZE_MIDDLE, 100),
         *((env_id, 500) for env_id in ANTS),
         (VALIDATION_SWIMMER, 1000),
+        (SHORT_SWIMMER, 1000),
     ],
 )
 def test_fixed_horizon_without_termination(env_id: str, horizon: int) -> None:
@@ -566,15 +569,20 @@ def test_authors_ant_upside_down_rests_above_0_2_and_is_not_charged() -> None:
 # --- the held-out swimmer (ValidationSwimmer-v0): Swimmer-v5 with a 1.5-long tail -------------
 
 
-def test_validation_swimmer_is_swimmer_v5_but_for_a_longer_heavier_tail() -> None:
-    held_out: Any = gym.make(VALIDATION_SWIMMER).unwrapped
+@pytest.mark.parametrize(
+    ("env_id", "tail_length"), [(VALIDATION_SWIMMER, 1.5), (SHORT_SWIMMER, 0.7)]
+)
+def test_validation_swimmers_are_swimmer_v5_but_for_the_tail(
+    env_id: str, tail_length: float
+) -> None:
+    held_out: Any = gym.make(env_id).unwrapped
     base: Any = gym.make("Swimmer-v5").unwrapped
     assert held_out.observation_space == base.observation_space
     assert held_out.action_space == base.action_space
     tail = held_out.model.body("back").id
     # Capsules of radius 0.1 and density 1000: mass = 1000·π·0.1²·(length + 4/3·0.1).
     np.testing.assert_allclose(
-        held_out.model.body_mass[tail], 1000 * np.pi * 0.01 * (1.5 + 0.4 / 3), rtol=1e-6
+        held_out.model.body_mass[tail], 1000 * np.pi * 0.01 * (tail_length + 0.4 / 3), rtol=1e-6
     )
     np.testing.assert_allclose(base.model.body_mass[tail], 1000 * np.pi * 0.01 * (1 + 0.4 / 3))
     others = [i for i in range(base.model.nbody) if i != tail]

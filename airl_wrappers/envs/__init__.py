@@ -23,6 +23,7 @@ id                                              horizon  what
 ``airl_wrappers/ValidationAntRear-v0``          500      both -x legs crippled (selection)
 ``airl_wrappers/TerminatingAnt-v0``             500      Ant-v0 ending outside z 0.2-1 (selection)
 ``airl_wrappers/ValidationSwimmer-v0``          1000     Swimmer-v5, tail 1.5 long (selection)
+``airl_wrappers/ValidationSwimmerShort-v0``     1000     Swimmer-v5, tail 0.7 long (selection)
 ``airl_wrappers/AntGymnasium-v0``               500      earlier Ant-v0: on Ant-v5, gear 150
 ``airl_wrappers/DisabledAntGymnasium-v0``       500      earlier DisabledAnt-v0 (gear 150 -> 5)
 ==============================================  =======  =========================================
@@ -83,6 +84,11 @@ _SPECS: dict[str, tuple[str, int, dict[str, Any]]] = {
         "airl_wrappers.envs.swimmer:ValidationSwimmerEnv",
         1000,
         {},
+    ),
+    "airl_wrappers/ValidationSwimmerShort-v0": (
+        "airl_wrappers.envs.swimmer:ValidationSwimmerEnv",
+        1000,
+        {"tail_length": 0.7},
     ),
     # The ids the two ants above had until they became the authors' ant: the shipped
     # demonstrations and results of that time were made on these.
