@@ -41,6 +41,7 @@ LABELS = {
     "airl_state_action": "AIRL, state-action",
     "airl_state_only": "AIRL, state-only",
     "airl_state_only_f": "AIRL, state-only, re-optimised on f",
+    "airl_state_only_held_out": "AIRL, state-only, λ chosen on a held-out body",
     "gail": "GAIL",
     "oracle": "TRPO, true reward",
     "trpo": "TRPO, true reward (same budget)",
@@ -105,7 +106,8 @@ CURRENT = {
 # rows are the package defaults' again after `average_reward` became one (session 33). A row
 # named (grid, method) takes that grid's method under a row name of its own: step 11's
 # state-only rewards re-optimised on f (session 39), beside step 10's row, which it does not
-# replace.
+# replace. Swimmer's row of that kind is the state-only cell at the gradient penalty that a
+# held-out swimmer chose (λ = 0, session 40), beside the package default's row.
 ROWS_FROM: dict[str, dict[str, str | tuple[str, str]]] = {
     "transfer_ant": {
         "gail": "session29/transfer_ant",
@@ -116,6 +118,9 @@ ROWS_FROM: dict[str, dict[str, str | tuple[str, str]]] = {
     "transfer_pointmaze": {
         "airl_state_only": "session33/maze_average/transfer_pointmaze",
         "airl_state_action": "session33/maze_average_sa/transfer_pointmaze",
+    },
+    "imitation_Swimmer-v5": {
+        "airl_state_only_held_out": ("session40/swimmer_N/imitation_Swimmer-v5", "airl_state_only"),
     },
 }
 
@@ -155,7 +160,8 @@ def render(directory: Path, current: bool = True) -> str:
     imitation = {env: _load(directory, f"imitation_{env}", current) for env in PAPER_IMITATION}
     methods_1 = ["airl_state_action", "airl_state_only", "airl_state_only_f", "gail", "oracle"]
     methods_1 += ["random"]
-    methods_2 = ["gail", "airl_state_action", "airl_state_only", "trpo", "expert", "random"]
+    methods_2 = ["gail", "airl_state_action", "airl_state_only", "airl_state_only_held_out"]
+    methods_2 += ["trpo", "expert", "random"]
     ours_1 = {task: summary for task, (summary, _) in transfer.items()}
     ours_2 = {env: summary for env, (summary, _) in imitation.items()}
     table_1 = _table(list(PAPER_TRANSFER), ours_1, PAPER_TRANSFER, methods_1, None, "oracle")
