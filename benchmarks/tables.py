@@ -42,6 +42,7 @@ LABELS = {
     "airl_state_only": "AIRL, state-only",
     "airl_state_only_f": "AIRL, state-only, re-optimised on f",
     "airl_state_only_held_out": "AIRL, state-only, λ chosen on a held-out body",
+    "airl_state_action_held_out": "AIRL, state-action, λ chosen on a held-out body",
     "gail": "GAIL",
     "oracle": "TRPO, true reward",
     "trpo": "TRPO, true reward (same budget)",
@@ -121,6 +122,10 @@ ROWS_FROM: dict[str, dict[str, str | tuple[str, str]]] = {
     },
     "imitation_Swimmer-v5": {
         "airl_state_only_held_out": ("session40/swimmer_N/imitation_Swimmer-v5", "airl_state_only"),
+        "airl_state_action_held_out": (
+            "session40/swimmer_sa_N/imitation_Swimmer-v5",
+            "airl_state_action",
+        ),
     },
 }
 
@@ -160,8 +165,8 @@ def render(directory: Path, current: bool = True) -> str:
     imitation = {env: _load(directory, f"imitation_{env}", current) for env in PAPER_IMITATION}
     methods_1 = ["airl_state_action", "airl_state_only", "airl_state_only_f", "gail", "oracle"]
     methods_1 += ["random"]
-    methods_2 = ["gail", "airl_state_action", "airl_state_only", "airl_state_only_held_out"]
-    methods_2 += ["trpo", "expert", "random"]
+    methods_2 = ["gail", "airl_state_action", "airl_state_only", "airl_state_action_held_out"]
+    methods_2 += ["airl_state_only_held_out", "trpo", "expert", "random"]
     ours_1 = {task: summary for task, (summary, _) in transfer.items()}
     ours_2 = {env: summary for env, (summary, _) in imitation.items()}
     table_1 = _table(list(PAPER_TRANSFER), ours_1, PAPER_TRANSFER, methods_1, None, "oracle")
