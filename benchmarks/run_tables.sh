@@ -91,6 +91,15 @@ for env_out in HalfCheetah-v5:session17 Swimmer-v5:session22 Ant-v5:session25; d
   RUN_OUT="$OUT/${env_out#*:}" run benchmarks.imitation --env "${env_out%%:*}" --seeds 3 \
     --steps 2000000 --policy-reward g --g-hidden 32,32
 done
+# Table 2's Swimmer rows at the gradient penalty a held-out swimmer chose (session 40: λ = 0 on
+# ValidationSwimmerShort-v0, for each AIRL reward), beside the default's rows; a recipe, not a
+# default. The choice itself is docs/results.md's session 40 (the imitation benchmark on the
+# two held-out bodies, 500k steps, seeds 0-2).
+for variant in state_only:swimmer_N state_action:swimmer_sa_N; do
+  RUN_OUT="$OUT/session40/${variant#*:}" run benchmarks.imitation --env Swimmer-v5 --seeds 3 \
+    --steps 2000000 --policy-reward g --g-hidden 32,32 --methods "airl_${variant%%:*}" \
+    --disc-grad-penalty 0.0 --workdir "runs/s40/${variant#*:}"
+done
 # Table 1's ant column on the authors' ant (issue 14): the oracle and random at 2M (session
 # 25's grid; its AIRL cells predate the raw-terminal fix and are not rerun), then both AIRL
 # rewards at the round-4 snapshot session 16's rule chose (rerun at the fix in session 31: 40k
