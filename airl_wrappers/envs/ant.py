@@ -28,6 +28,8 @@ from gymnasium.envs.mujoco.ant_v5 import AntEnv
 from gymnasium.spaces import Box
 from numpy.typing import NDArray
 
+from airl_wrappers.envs.mjcf import compile_model
+
 HORIZON = 500
 # The registered gear=30 on all eight motors (lines 81-88); ant_env()'s own default is 150.
 GEAR = 30.0
@@ -225,12 +227,8 @@ class AuthorsAntEnv(AntEnv):
 
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         source = Path(self.fullpath).read_text(encoding="utf-8")
-        model = mujoco.MjModel.from_xml_string(
-            authors_ant_xml(source, self.disabled, self.authors_motor_order, self.crippled)
-        )
-        model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
-        model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
-        return model, mujoco.MjData(model)
+        xml = authors_ant_xml(source, self.disabled, self.authors_motor_order, self.crippled)
+        return compile_model(xml, self.width, self.height)
 
     def step(
         self, action: NDArray[np.float32]

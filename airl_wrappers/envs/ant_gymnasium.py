@@ -27,6 +27,7 @@ from gymnasium.envs.mujoco.ant_v5 import AntEnv
 
 # The same two legs as the authors' disabled ant (ant.py), halved in the same way.
 from airl_wrappers.envs.ant import DISABLED_JOINTS, DISABLED_LEGS, scale_values, shorten_legs
+from airl_wrappers.envs.mjcf import compile_model
 
 HORIZON = 500
 LENGTH_SCALE = 0.5
@@ -87,7 +88,4 @@ class DisabledAntEnv(AirlAntEnv):
 
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         xml = disabled_ant_xml(Path(self.fullpath).read_text(encoding="utf-8"))
-        model = mujoco.MjModel.from_xml_string(xml)
-        model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
-        model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
-        return model, mujoco.MjData(model)
+        return compile_model(xml, self.width, self.height)

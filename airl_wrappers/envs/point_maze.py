@@ -27,6 +27,8 @@ from gymnasium import spaces, utils
 from gymnasium.envs.mujoco.mujoco_env import DEFAULT_SIZE, MujocoEnv
 from numpy.typing import NDArray
 
+from airl_wrappers.envs.mjcf import compile_model
+
 ARENA_MIN = -0.1
 ARENA_MAX = 0.6
 START = (0.3, 0.0)
@@ -179,10 +181,7 @@ class PointMazeEnv(MujocoEnv, utils.EzPickle):
         self._start = self.model.body("particle").pos[:2].copy()
 
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
-        model = mujoco.MjModel.from_xml_string(self._xml)
-        model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
-        model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
-        return model, mujoco.MjData(model)
+        return compile_model(self._xml, self.width, self.height)
 
     def position(self) -> NDArray[np.float64]:
         """World (x, y) of the mass, from qpos (``xpos`` lags one substep after ``mj_step``)."""
