@@ -54,6 +54,16 @@ ZOO_TRPO_LOCOMOTION: dict[str, Any] = {
     "gae_lambda": 0.95,
 }
 
+
+def swimmer_expert() -> ExpertConfig:
+    """Swimmer-v5's expert recipe, a fresh copy per key (``train_experts`` edits its config).
+    Swimmer needs a discount close to 1 (rl-zoo3 uses 0.9999). Its reward per step is about a
+    tenth of the ants', so the entropy weight is too."""
+    return ExpertConfig(
+        "trpo", 500_000, 2, {"gamma": 0.9999, "n_steps": 1024}, 100, entropy_weight=0.01
+    )
+
+
 EXPERTS: dict[str, ExpertConfig] = {
     # rl-zoo3's SAC settings: near-optimal swing-ups from every start in 20k steps.
     "Pendulum-v1": ExpertConfig("sac", 20_000, 1, {"learning_rate": 1e-3}),
@@ -96,18 +106,10 @@ EXPERTS: dict[str, ExpertConfig] = {
         entropy_weight=0.1,
         float32_obs=True,
     ),
-    # Swimmer needs a discount close to 1 (rl-zoo3 uses 0.9999). Its reward per step is about
-    # a tenth of the ants', so the entropy weight is too.
-    "Swimmer-v5": ExpertConfig(
-        "trpo", 500_000, 2, {"gamma": 0.9999, "n_steps": 1024}, 100, entropy_weight=0.01
-    ),
-    # The held-out swimmer body gets Swimmer-v5's recipe, so that its set is of the same kind.
-    "airl_wrappers/ValidationSwimmer-v0": ExpertConfig(
-        "trpo", 500_000, 2, {"gamma": 0.9999, "n_steps": 1024}, 100, entropy_weight=0.01
-    ),
-    "airl_wrappers/ValidationSwimmerShort-v0": ExpertConfig(
-        "trpo", 500_000, 2, {"gamma": 0.9999, "n_steps": 1024}, 100, entropy_weight=0.01
-    ),
+    "Swimmer-v5": swimmer_expert(),
+    # The held-out swimmer bodies get Swimmer-v5's recipe, so that their sets are of its kind.
+    "airl_wrappers/ValidationSwimmer-v0": swimmer_expert(),
+    "airl_wrappers/ValidationSwimmerShort-v0": swimmer_expert(),
     "airl_wrappers/PointMazeTrain-v0": ExpertConfig("trpo", 300_000, 4, {"n_steps": 512}),
     # Extra sets of sampled actions (issue 14) beside the deterministic ones the package
     # defaults were chosen on. SAC is entropy-regularised by construction; the maze's

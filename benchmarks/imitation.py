@@ -95,18 +95,16 @@ PENDULUM_TRPO: dict[str, Any] = {
     "target_kl": 0.05,
     "policy_kwargs": POLICY_KWARGS,
 }
+# main() copies an env's config before it sets anything, so the swimmers can share one.
+SWIMMER = EnvConfig(1_000_000, 1, MUJOCO_TRPO | {"gamma": 0.9999}, 0.1, "f", (), True)
 ENVS: dict[str, EnvConfig] = {
     "Pendulum-v1": EnvConfig(200_000, 4, PENDULUM_TRPO, 1.0, "f", (), False),
     "HalfCheetah-v5": EnvConfig(1_000_000, 1, MUJOCO_TRPO, 0.1, "f", (), True),
-    "Swimmer-v5": EnvConfig(1_000_000, 1, MUJOCO_TRPO | {"gamma": 0.9999}, 0.1, "f", (), True),
+    "Swimmer-v5": SWIMMER,
     "Ant-v5": EnvConfig(1_000_000, 1, MUJOCO_TRPO, 0.1, "f", (), True),
-    # A selection env for swimmers (no table): Swimmer-v5's settings on a longer-tailed body.
-    "airl_wrappers/ValidationSwimmer-v0": EnvConfig(
-        1_000_000, 1, MUJOCO_TRPO | {"gamma": 0.9999}, 0.1, "f", (), True
-    ),
-    "airl_wrappers/ValidationSwimmerShort-v0": EnvConfig(
-        1_000_000, 1, MUJOCO_TRPO | {"gamma": 0.9999}, 0.1, "f", (), True
-    ),
+    # Selection envs for swimmers (no table): Swimmer-v5's settings on other bodies.
+    "airl_wrappers/ValidationSwimmer-v0": SWIMMER,
+    "airl_wrappers/ValidationSwimmerShort-v0": SWIMMER,
     # A selection env for absorbing-state settings (no table): its demonstrations come from
     # ``benchmarks.terminating_ant`` through --demos-file, and its budget is Ant-v5's.
     "airl_wrappers/TerminatingAnt-v0": EnvConfig(1_000_000, 1, MUJOCO_TRPO, 0.1, "f", (), True),

@@ -107,8 +107,8 @@ CURRENT = {
 # rows are the package defaults' again after `average_reward` became one (session 33). A row
 # named (grid, method) takes that grid's method under a row name of its own: step 11's
 # state-only rewards re-optimised on f (session 39), beside step 10's row, which it does not
-# replace. Swimmer's row of that kind is the state-only cell at the gradient penalty that a
-# held-out swimmer chose (λ = 0, session 40), beside the package default's row.
+# replace. Swimmer's rows of that kind are its two AIRL cells at the gradient penalty that a
+# held-out swimmer chose (λ = 0, session 40), beside the package default's rows.
 ROWS_FROM: dict[str, dict[str, str | tuple[str, str]]] = {
     "transfer_ant": {
         "gail": "session29/transfer_ant",

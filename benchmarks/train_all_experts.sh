@@ -19,7 +19,8 @@ for env in CartPole-v1 Acrobot-v1 Hopper-v5 airl_wrappers/Ant-v0 Pendulum-v1:sam
   train "$env" --stochastic
 done
 # Entropy-regularised experts whose 100 episodes are too large to ship: their actors.
-for env in HalfCheetah-v5 Swimmer-v5 Ant-v5 airl_wrappers/ValidationSwimmer-v0; do
+for env in HalfCheetah-v5 Swimmer-v5 Ant-v5 airl_wrappers/ValidationSwimmer-v0 \
+  airl_wrappers/ValidationSwimmerShort-v0; do
   train "$env" --ship-expert
 done
 # The harder Table 2 row's expert (issue 14): HalfCheetah trained on to 1M steps.

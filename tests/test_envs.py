@@ -566,7 +566,7 @@ def test_authors_ant_upside_down_rests_above_0_2_and_is_not_charged() -> None:
     assert 0.25 < base.data.qpos[2] < 0.3 and penalties == [0.0] * 40
 
 
-# --- the held-out swimmer (ValidationSwimmer-v0): Swimmer-v5 with a 1.5-long tail -------------
+# --- the held-out swimmers: Swimmer-v5 with a 1.5-long or a 0.7-long tail ---------------------
 
 
 @pytest.mark.parametrize(
@@ -588,13 +588,13 @@ def test_validation_swimmers_are_swimmer_v5_but_for_the_tail(
     others = [i for i in range(base.model.nbody) if i != tail]
     np.testing.assert_array_equal(held_out.model.body_mass[others], base.model.body_mass[others])
     np.testing.assert_array_equal(held_out.model.actuator_gear, base.model.actuator_gear)
-    # The same reset and reward for the same seed and actions, until the tail's dynamics differ.
+    # The same reset for the same seed; the same actions then move the two bodies differently.
     first, other = held_out.reset(seed=3)[0], base.reset(seed=3)[0]
     np.testing.assert_array_equal(first, other)
     action = np.array([0.5, -0.5], dtype=np.float32)
     _, r_held, *_ = held_out.step(action)
     obs_held = held_out.step(action)[0]
-    _, r_base, *_ = base.step(action)
+    base.step(action)
     obs_base = base.step(action)[0]
     assert np.isfinite(r_held) and not np.allclose(obs_held, obs_base)
 

@@ -1,10 +1,11 @@
-"""``airl_wrappers/ValidationSwimmer-v0``: Gymnasium's Swimmer-v5 with a longer tail.
+"""``airl_wrappers/ValidationSwimmer-v0`` and ``ValidationSwimmerShort-v0``: Gymnasium's
+Swimmer-v5 with a longer (1.5) or a shorter (0.7) tail.
 
-A body for choices about swimmers that must not look at Swimmer-v5, the Table 2 env (imitation
+Bodies for choices about swimmers that must not look at Swimmer-v5, the Table 2 env (imitation
 has no held-out env of its own). Everything is Swimmer-v5's (reward, observation, 1000-step
-horizon, reset noise) except the model: the last segment's capsule is ``TAIL_LENGTH`` long
-instead of 1, and since the model takes its masses and inertias from its geoms, it is heavier
-in proportion.
+horizon, reset noise) except the model: the last segment's capsule is ``tail_length`` long
+(``TAIL_LENGTH`` by default) instead of 1, and since the model takes its masses and inertias
+from its geoms, its mass changes in proportion.
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ import mujoco
 from gymnasium import utils
 from gymnasium.envs.mujoco.swimmer_v5 import SwimmerEnv
 
-HORIZON = 1000
+from airl_wrappers.envs.mjcf import compile_model
+
 TAIL_LENGTH = 1.5
 
 
@@ -43,7 +45,4 @@ class ValidationSwimmerEnv(SwimmerEnv):
 
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         source = Path(self.fullpath).read_text(encoding="utf-8")
-        model = mujoco.MjModel.from_xml_string(longer_tail_xml(source, self.tail_length))
-        model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
-        model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
-        return model, mujoco.MjData(model)
+        return compile_model(longer_tail_xml(source, self.tail_length), self.width, self.height)
