@@ -11,6 +11,7 @@ from airl_wrappers.demonstrations import Demonstrations, Episode, Transitions
 from airl_wrappers.errors import (
     AIRLError,
     DemonstrationsError,
+    LogPiLockWarning,
     NonFiniteError,
     RewardFileError,
     SpaceMismatchError,
@@ -36,6 +37,7 @@ __all__ = [
     "LearnedReward",
     "LearnedRewardVecEnvWrapper",
     "LearnedRewardWrapper",
+    "LogPiLockWarning",
     "NonFiniteError",
     "RewardFileError",
     "RewardNet",

@@ -294,6 +294,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         self._update_average()
         metrics |= self.probe(rows)
         self.log_round(metrics, reward)
+        self.watch_log_pi(metrics)
         if self.save_reward_every and self.n_rounds % self.save_reward_every == 0:
             assert self.save_reward_path is not None
             self.save_reward(snapshot_path(self.save_reward_path, self.n_rounds), live=True)

@@ -5,6 +5,7 @@ reward overfitting. A mixin of ``AIRLCallback``, which owns the attributes it re
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -15,12 +16,20 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize
 
 from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
+from airl_wrappers.errors import LogPiLockWarning, log_pi_lock_message
 from airl_wrappers.metrics import pearson
 from airl_wrappers.policy_log_prob import policy_log_prob, uses_clipped_log_pi
 from airl_wrappers.recorder import RolloutRecorder
 from airl_wrappers.replay import Rollout, RolloutReplay, draw
 from airl_wrappers.reward_net import GAILNet, RewardNet
 from airl_wrappers.spaces import action_factors
+
+LOCK_NATS = 20.0
+"""Nats per factor of log π by which the expert's actions may trail the policy's own before a
+round counts as locked: runs that imitate show 1–4, Swimmer-v5's stalled runs 40–1,041
+(docs/results.md, sessions 21 and 40)."""
+LOCK_ROUNDS = 3
+"""Locked rounds in a row before `LogPiLockWarning`, so one round's outliers do not warn."""
 
 
 class DiscriminatorRounds:
@@ -46,6 +55,11 @@ class DiscriminatorRounds:
     replay_current_share: float | None
     model: Any
     logger: Any  # BaseCallback's
+    n_rounds: int
+    num_timesteps: int
+    # class-level starts, so a fresh or resumed callback watches from zero
+    _locked_rounds: int = 0
+    _warned_lock: bool = False
 
     @property
     def algo(self) -> OnPolicyAlgorithm:
@@ -138,6 +152,23 @@ class DiscriminatorRounds:
         if self.reward_net is not None and self.reward_net.absorbing_logit is not None:
             r_abs = float(self.reward_net.absorbing_logit.detach())
             self.logger.record("airl/absorbing_reward", r_abs)
+
+    def watch_log_pi(self, metrics: dict[str, float]) -> None:
+        """Warn once (`LogPiLockWarning`) when, for `LOCK_ROUNDS` rounds in a row, the expert's
+        actions trail the policy's own by more than `LOCK_NATS` nats per factor of log π: an
+        AIRL logit f − log π then separates the classes through −log π alone (session 21)."""
+        if self._warned_lock or self.disc_log_pi_floor is not None:
+            return  # a floor is the fix; once told, a user needs no repeat
+        if not isinstance(self.reward_net, RewardNet):
+            return  # GAIL's logit has no log π
+        expert, policy = metrics["expert_neg_log_pi"], metrics["policy_neg_log_pi"]
+        locked = expert - policy > LOCK_NATS * action_factors(self.act_space)
+        self._locked_rounds = self._locked_rounds + 1 if locked else 0
+        if self._locked_rounds >= LOCK_ROUNDS:
+            round_ = f"AIRLCallback round {self.n_rounds} (after {self.num_timesteps} steps)"
+            message = log_pi_lock_message(round_, expert, policy, LOCK_ROUNDS)
+            warnings.warn(message, LogPiLockWarning, stacklevel=2)
+            self._warned_lock = True
 
     def probe(self, rows: Rollout) -> dict[str, float]:
         """What shows a reward overfitting as it happens, over the newest rollout: g's range

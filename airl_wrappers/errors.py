@@ -78,6 +78,22 @@ class VariableHorizonWarning(UserWarning):
     """Episodes end early, so the learned reward's constant offset acts as a survival bonus."""
 
 
+class LogPiLockWarning(UserWarning):
+    """The discriminator tells expert from policy through −log π alone, so f stops learning."""
+
+
+def log_pi_lock_message(round_: str, expert: float, policy: float, rounds: int) -> str:
+    """What `LogPiLockWarning` says: the two classes' −log π, what it does to f, the fix."""
+    return (
+        f"{round_}: for {rounds} rounds the expert's actions have been far less likely under "
+        f"the policy than its own (−log π {expert:.0f} against {policy:.0f} nats), so the "
+        "discriminator tells them apart through −log π alone, its loss saturates and f (the "
+        "reward) stops learning where it points. Pass disc_log_pi_floor=-5 (nats per action "
+        "dimension) so f must carry the separation; on Swimmer-v5 a run stalled this way swam "
+        "again only with disc_grad_penalty=0 as well (docs/faq.md)."
+    )
+
+
 HORIZON_MESSAGE = (
     "episodes end by true termination, so their lengths vary: the learned reward's constant "
     "offset then means 'live longer' (if positive) or 'die sooner' (if negative), which the "
