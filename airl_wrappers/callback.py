@@ -124,8 +124,9 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         disc_log_pi_floor: the lowest log π(a|s), in nats per action dimension (a Box's
             width; 1 for Discrete), that the discriminator's logit f − log π uses; ``None``
             uses log π as it is. A policy whose mass has left every expert action is told
-            apart by −log π alone and g stops learning (Swimmer's stalled runs); a floor of
-            −5 mended f's ranking there, not the policy (docs/api.md, session 21).
+            apart by −log π alone and g stops learning (Swimmer's stalled runs; the callback
+            then warns `LogPiLockWarning`); −5 mended f's ranking there, and with
+            ``disc_grad_penalty=0`` as well freed the policy (docs/faq.md).
         replay_current_share: share of each discriminator batch drawn from the newest
             rollout (the rest uniform over the replay); ``None`` samples all uniformly.
         absorbing: absorbing states (Kostrikov et al., 2019) for episodes that truly
