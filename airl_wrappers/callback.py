@@ -124,9 +124,8 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         disc_log_pi_floor: the lowest log π(a|s), in nats per action dimension (a Box's
             width; 1 for Discrete), that the discriminator's logit f − log π uses; ``None``
             uses log π as it is. A policy whose mass has left every expert action is told
-            apart by −log π alone and g stops learning (Swimmer's stalled runs; the callback
-            then warns `LogPiLockWarning`); −5 mended f's ranking there, and with
-            ``disc_grad_penalty=0`` as well freed the policy (docs/faq.md).
+            apart by −log π alone and g stops learning (`LogPiLockWarning`); on Swimmer −5
+            freed such a run together with ``disc_grad_penalty=0`` (docs/faq.md).
         replay_current_share: share of each discriminator batch drawn from the newest
             rollout (the rest uniform over the replay); ``None`` samples all uniformly.
         absorbing: absorbing states (Kostrikov et al., 2019) for episodes that truly
@@ -253,6 +252,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         self.n_rounds = 0
         self._pending_state: dict[str, Any] | None = None
         self._warned_horizon = False
+        self._locked_rounds, self._warned_lock = 0, False  # LogPiLockWarning's watch
 
     # --- set-up -------------------------------------------------------------------------
     def _init_callback(self) -> None:
@@ -295,7 +295,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         self._update_average()
         metrics |= self.probe(rows)
         self.log_round(metrics, reward)
-        self.watch_log_pi(metrics)
+        self.watch_log_pi(metrics, round_)
         if self.save_reward_every and self.n_rounds % self.save_reward_every == 0:
             assert self.save_reward_path is not None
             self.save_reward(snapshot_path(self.save_reward_path, self.n_rounds), live=True)

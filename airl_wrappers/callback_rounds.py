@@ -55,11 +55,8 @@ class DiscriminatorRounds:
     replay_current_share: float | None
     model: Any
     logger: Any  # BaseCallback's
-    n_rounds: int
-    num_timesteps: int
-    # class-level starts, so a fresh or resumed callback watches from zero
-    _locked_rounds: int = 0
-    _warned_lock: bool = False
+    _locked_rounds: int
+    _warned_lock: bool
 
     @property
     def algo(self) -> OnPolicyAlgorithm:
@@ -153,10 +150,13 @@ class DiscriminatorRounds:
             r_abs = float(self.reward_net.absorbing_logit.detach())
             self.logger.record("airl/absorbing_reward", r_abs)
 
-    def watch_log_pi(self, metrics: dict[str, float]) -> None:
-        """Warn once (`LogPiLockWarning`) when, for `LOCK_ROUNDS` rounds in a row, the expert's
-        actions trail the policy's own by more than `LOCK_NATS` nats per factor of log π: an
-        AIRL logit f − log π then separates the classes through −log π alone (session 21)."""
+    def watch_log_pi(self, metrics: dict[str, float], round_: str) -> None:
+        """Warn once (`LogPiLockWarning`) after `LOCK_ROUNDS` locked rounds in a row.
+
+        A round is locked when the expert's mean −log π exceeds the policy's own by more than
+        `LOCK_NATS` per factor of log π: the AIRL logit f − log π then separates the classes
+        through −log π alone (docs/results.md, session 21). Not with a floor, nor for GAIL.
+        """
         if self._warned_lock or self.disc_log_pi_floor is not None:
             return  # a floor is the fix; once told, a user needs no repeat
         if not isinstance(self.reward_net, RewardNet):
@@ -165,7 +165,6 @@ class DiscriminatorRounds:
         locked = expert - policy > LOCK_NATS * action_factors(self.act_space)
         self._locked_rounds = self._locked_rounds + 1 if locked else 0
         if self._locked_rounds >= LOCK_ROUNDS:
-            round_ = f"AIRLCallback round {self.n_rounds} (after {self.num_timesteps} steps)"
             message = log_pi_lock_message(round_, expert, policy, LOCK_ROUNDS)
             warnings.warn(message, LogPiLockWarning, stacklevel=2)
             self._warned_lock = True

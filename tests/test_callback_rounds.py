@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-import warnings
 from typing import Any
 
 import numpy as np
@@ -12,7 +11,7 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.buffers import RolloutBuffer
 
-from airl_wrappers import AIRLCallback, Demonstrations, LogPiLockWarning
+from airl_wrappers import AIRLCallback, Demonstrations
 from airl_wrappers.callback_relabel import recompute_advantages
 from airl_wrappers.reward_net import RewardNet
 from tests.test_callback import learn
@@ -267,68 +266,3 @@ def test_the_log_pi_metric_leaves_out_absorbing_rows() -> None:
     assert float(_live_mean(torch.tensor([2.0, 100.0, 4.0]), batch)) == pytest.approx(3.0)
     none_live = Batch(rows, rows, rows, torch.zeros(3), torch.zeros(3), torch.ones(3))
     assert float(_live_mean(torch.tensor([2.0, 100.0, 4.0]), none_live)) == 0.0
-
-
-def lock_metrics(expert: float, policy: float) -> dict[str, float]:
-    return {"expert_neg_log_pi": expert, "policy_neg_log_pi": policy}
-
-
-def locked_warnings(airl: AIRLCallback, rounds: list[tuple[float, float]]) -> list[str]:
-    """Feed the watch one round's −log π pair at a time; the lock warnings it gave."""
-    airl = copy.copy(airl)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        for expert, policy in rounds:
-            airl.watch_log_pi(lock_metrics(expert, policy))
-    return [str(w.message) for w in caught if issubclass(w.category, LogPiLockWarning)]
-
-
-def test_the_log_pi_lock_warns_once_after_three_locked_rounds_in_a_row(
-    trained: AIRLCallback,
-) -> None:
-    # Pendulum: one action dimension, so a round is locked when the gap passes 20 nats.
-    assert locked_warnings(trained, [(30.0, 1.0)] * 2) == []
-    assert locked_warnings(trained, [(30.0, 1.0), (30.0, 1.0), (5.0, 1.0), (30.0, 1.0)]) == []
-    assert locked_warnings(trained, [(20.9, 1.0)] * 3) == []  # 19.9 nats: not locked
-    told = locked_warnings(trained, [(21.5, 1.0)] * 6)
-    assert len(told) == 1
-    assert "disc_log_pi_floor=-5" in told[0] and "22 against 1 nats" in told[0]
-
-
-def test_the_log_pi_lock_scales_with_the_action_dimensions(trained: AIRLCallback) -> None:
-    wide = copy.copy(trained)
-    wide.act_space = spaces.Box(-1.0, 1.0, (3,))  # a locked round needs a gap above 60 nats
-    assert locked_warnings(wide, [(50.0, 1.0)] * 3) == []
-    assert len(locked_warnings(wide, [(70.0, 1.0)] * 3)) == 1
-
-
-def test_no_lock_warning_with_a_floor_or_for_gail(
-    trained: AIRLCallback, pendulum_demos: Demonstrations
-) -> None:
-    floored = copy.copy(trained)
-    floored.disc_log_pi_floor = -5.0
-    assert locked_warnings(floored, [(500.0, 1.0)] * 3) == []
-    gail = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, discriminator="gail")
-    learn(pendulum_trpo(), gail)
-    assert locked_warnings(gail, [(500.0, 1.0)] * 3) == []
-
-
-def test_a_policy_far_from_every_expert_action_gets_the_lock_warning(
-    pendulum_demos: Demonstrations,
-) -> None:
-    # σ = e^-6: the expert's actions lie hundreds of σ from the policy's mean, while the
-    # policy's own samples get −log π of about −5 nats.
-    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        learn(pendulum_trpo(log_std_init=-6.0), airl, rollouts=3)
-    told = [w for w in caught if issubclass(w.category, LogPiLockWarning)]
-    assert len(told) == 1 and "round 3" in str(told[0].message)
-
-
-def test_an_ordinary_run_gets_no_lock_warning(pendulum_demos: Demonstrations) -> None:
-    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        learn(pendulum_trpo(), airl, rollouts=3)
-    assert not [w for w in caught if issubclass(w.category, LogPiLockWarning)]

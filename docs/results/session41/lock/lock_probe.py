@@ -1,0 +1,52 @@
+"""Session 41: when does LogPiLockWarning fire on Swimmer-v5 at lambda = 0 (a diagnostic)?
+
+python runs/s41/lock_probe.py SEED WORKDIR   (PYTHONPATH at the code under test)
+Swimmer-v5, the imitation benchmark's settings, state-only AIRL, disc_grad_penalty=0, 500k.
+Writes WORKDIR/rounds.csv (per round: steps, expert and policy -log pi) and warnings.txt.
+"""
+
+import csv
+import sys
+import warnings
+from pathlib import Path
+
+from stable_baselines3.common.callbacks import BaseCallback
+
+from airl_wrappers import LogPiLockWarning
+from airl_wrappers.data import demos_key, demos_path
+from benchmarks.common import FIXED_AIRL_KWARGS
+from benchmarks.imitation import ENVS
+from benchmarks.phases import Phase, train_phase
+
+
+class Rounds(BaseCallback):
+    def __init__(self, path: Path) -> None:
+        super().__init__()
+        self.path, self.rows = path, []
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        v = self.model.logger.name_to_value
+        self.rows.append((self.num_timesteps, v["airl/expert_neg_log_pi"], v["airl/policy_neg_log_pi"]))
+        with self.path.open("w", newline="") as f:
+            csv.writer(f).writerows([("steps", "expert_nll", "policy_nll"), *self.rows])
+
+
+seed, work = int(sys.argv[1]), Path(sys.argv[2])
+work.mkdir(parents=True, exist_ok=True)
+c = ENVS["Swimmer-v5"]
+airl = {
+    "demonstrations": str(demos_path(demos_key("Swimmer-v5", False))),
+    "seed": seed, "state_only": True, "policy_reward": "g", "g_hidden": (32, 32),
+    "entropy_weight": c.entropy_weight, "disc_grad_penalty": 0.0, **FIXED_AIRL_KWARGS,
+}
+phase = Phase("Swimmer-v5", 500_000, c.n_envs, c.trpo, normalize=c.normalize, airl=airl,
+              progress=False, callbacks=[Rounds(work / "rounds.csv")])
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always", LogPiLockWarning)
+    train_phase(work / "train", phase, seed)
+told = [str(w.message) for w in caught if issubclass(w.category, LogPiLockWarning)]
+(work / "warnings.txt").write_text("\n".join(told) + "\n")
+print(seed, "lock warnings:", told)
