@@ -30,6 +30,7 @@ CALLBACK_TESTS = (
     "tests/test_callback_options.py",
     "tests/test_callback_rounds.py",
     "tests/test_callback_setup.py",
+    "tests/test_log_pi_lock.py",
     "tests/test_robustness.py",
 )
 

@@ -56,6 +56,10 @@ def test_the_line_scales_with_the_factors_of_log_pi(watching: AIRLCallback) -> N
     wide.act_space = spaces.Box(-1.0, 1.0, (3,))  # three factors: locked above 60 nats
     assert told(wide, [(50.0, 1.0)] * 3) == []
     assert len(told(wide, [(70.0, 1.0)] * 3)) == 1
+    square = copy.copy(watching)
+    square.act_space = spaces.Box(-1.0, 1.0, (2, 2))  # four factors, not the first axis's two
+    assert told(square, [(70.0, 1.0)] * 3) == []
+    assert len(told(square, [(90.0, 1.0)] * 3)) == 1
     discrete = copy.copy(watching)
     discrete.act_space = spaces.Discrete(4)  # one factor, whatever the number of actions
     assert len(told(discrete, [(30.0, 1.0)] * 3)) == 1
