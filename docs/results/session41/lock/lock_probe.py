@@ -1,7 +1,8 @@
 """Session 41: when does LogPiLockWarning fire on Swimmer-v5 at lambda = 0 (a diagnostic)?
 
-python runs/s41/lock_probe.py SEED WORKDIR   (PYTHONPATH at the code under test)
-Swimmer-v5, the imitation benchmark's settings, state-only AIRL, disc_grad_penalty=0, 500k.
+python runs/s41/lock_probe.py SEED WORKDIR [LAMBDA [state-action]]   (PYTHONPATH at the code)
+Swimmer-v5, the imitation benchmark's settings, AIRL (state-only unless told), 500k steps,
+disc_grad_penalty LAMBDA (default 0).
 Writes WORKDIR/rounds.csv (per round: steps, expert and policy -log pi) and warnings.txt.
 """
 
@@ -35,12 +36,14 @@ class Rounds(BaseCallback):
 
 
 seed, work = int(sys.argv[1]), Path(sys.argv[2])
+penalty = float(sys.argv[3]) if len(sys.argv) > 3 else 0.0
+state_only = not (len(sys.argv) > 4 and sys.argv[4] == "state-action")
 work.mkdir(parents=True, exist_ok=True)
 c = ENVS["Swimmer-v5"]
 airl = {
     "demonstrations": str(demos_path(demos_key("Swimmer-v5", False))),
-    "seed": seed, "state_only": True, "policy_reward": "g", "g_hidden": (32, 32),
-    "entropy_weight": c.entropy_weight, "disc_grad_penalty": 0.0, **FIXED_AIRL_KWARGS,
+    "seed": seed, "state_only": state_only, "policy_reward": "g", "g_hidden": (32, 32),
+    "entropy_weight": c.entropy_weight, "disc_grad_penalty": penalty, **FIXED_AIRL_KWARGS,
 }
 phase = Phase("Swimmer-v5", 500_000, c.n_envs, c.trpo, normalize=c.normalize, airl=airl,
               progress=False, callbacks=[Rounds(work / "rounds.csv")])
