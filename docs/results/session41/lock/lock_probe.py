@@ -2,11 +2,12 @@
 
 python runs/s41/lock_probe.py SEED WORKDIR [LAMBDA [state-action]]   (PYTHONPATH at the code)
 Swimmer-v5, the imitation benchmark's settings, AIRL (state-only unless told), 500k steps,
-disc_grad_penalty LAMBDA (default 0).
+disc_grad_penalty LAMBDA (default 0); LOCK_ENV=ID runs another env of the imitation benchmark.
 Writes WORKDIR/rounds.csv (per round: steps, expert and policy -log pi) and warnings.txt.
 """
 
 import csv
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -39,13 +40,14 @@ seed, work = int(sys.argv[1]), Path(sys.argv[2])
 penalty = float(sys.argv[3]) if len(sys.argv) > 3 else 0.0
 state_only = not (len(sys.argv) > 4 and sys.argv[4] == "state-action")
 work.mkdir(parents=True, exist_ok=True)
-c = ENVS["Swimmer-v5"]
+env_id = os.environ.get("LOCK_ENV", "Swimmer-v5")
+c = ENVS[env_id]
 airl = {
-    "demonstrations": str(demos_path(demos_key("Swimmer-v5", False))),
+    "demonstrations": str(demos_path(demos_key(env_id, False))),
     "seed": seed, "state_only": state_only, "policy_reward": "g", "g_hidden": (32, 32),
     "entropy_weight": c.entropy_weight, "disc_grad_penalty": penalty, **FIXED_AIRL_KWARGS,
 }
-phase = Phase("Swimmer-v5", 500_000, c.n_envs, c.trpo, normalize=c.normalize, airl=airl,
+phase = Phase(env_id, 500_000, c.n_envs, c.trpo, normalize=c.normalize, airl=airl,
               progress=False, callbacks=[Rounds(work / "rounds.csv")])
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always", LogPiLockWarning)
