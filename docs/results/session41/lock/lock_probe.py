@@ -12,7 +12,10 @@ import sys
 import warnings
 from pathlib import Path
 
+import torch
+
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.utils import set_random_seed
 
 from airl_wrappers import LogPiLockWarning
 from airl_wrappers.data import demos_key, demos_path
@@ -49,6 +52,8 @@ airl = {
 }
 phase = Phase(env_id, 500_000, c.n_envs, c.trpo, normalize=c.normalize, airl=airl,
               progress=False, callbacks=[Rounds(work / "rounds.csv")])
+set_random_seed(seed)  # as benchmarks.grid does before each run
+torch.set_num_threads(1)  # as the benchmarks do
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always", LogPiLockWarning)
     train_phase(work / "train", phase, seed)
