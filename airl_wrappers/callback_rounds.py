@@ -25,7 +25,7 @@ from airl_wrappers.reward_net import GAILNet, RewardNet
 from airl_wrappers.spaces import action_factors
 
 LOCK_NATS = 20.0
-"""Nats per factor of log π by which the expert's actions may trail the policy's own before a
+"""Nats per factor of log π by which the expert's −log π may exceed the policy's own before a
 round counts as locked: runs that imitate show 1–4, Swimmer-v5's stalled runs 40–1,041
 (docs/results.md, sessions 21 and 40)."""
 LOCK_ROUNDS = 3

@@ -24,6 +24,10 @@ def watching(pendulum_demos: Demonstrations) -> AIRLCallback:
     return airl
 
 
+def lock_messages(caught: list[warnings.WarningMessage]) -> list[str]:
+    return [str(w.message) for w in caught if issubclass(w.category, LogPiLockWarning)]
+
+
 def told(airl: AIRLCallback, rounds: list[tuple[float, float]]) -> list[str]:
     """Feed the watch one round's (expert, policy) −log π at a time; the warnings it gave."""
     airl = copy.copy(airl)
@@ -31,7 +35,7 @@ def told(airl: AIRLCallback, rounds: list[tuple[float, float]]) -> list[str]:
         warnings.simplefilter("always")
         for expert, policy in rounds:
             airl.watch_log_pi({"expert_neg_log_pi": expert, "policy_neg_log_pi": policy}, ROUND)
-    return [str(w.message) for w in caught if issubclass(w.category, LogPiLockWarning)]
+    return lock_messages(caught)
 
 
 def test_three_locked_rounds_in_a_row_warn_once_naming_the_round_and_the_fix(
@@ -85,7 +89,7 @@ def test_a_policy_far_from_every_expert_action_gets_the_warning_in_a_run(
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         learn(pendulum_trpo(log_std_init=-6.0), airl, rollouts=3)
-    messages = [str(w.message) for w in caught if issubclass(w.category, LogPiLockWarning)]
+    messages = lock_messages(caught)
     assert len(messages) == 1 and messages[0].startswith("AIRLCallback round 3 (after 192 steps)")
 
 
@@ -94,5 +98,5 @@ def test_an_ordinary_run_gets_no_lock_warning(pendulum_demos: Demonstrations) ->
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         learn(pendulum_trpo(), airl, rollouts=3)
-    assert not [w for w in caught if issubclass(w.category, LogPiLockWarning)]
+    assert lock_messages(caught) == []
     assert airl._locked_rounds == 0
