@@ -136,6 +136,10 @@ SETTINGS: dict[str, dict[str, Any]] = {
     "alpha0.1-average": PACKAGE_DEFAULTS | {"snapshot_every": 1, "reopt_average": True},
     # ... and the same runs' final rewards: the defaults at today's code, at re-optimising cost.
     "alpha0.1-average-final": {"snapshot_of": "alpha0.1-average", "round": None},
+    # Session 42's E17: session 10's D1 (a quarter of the budget) at E8's averaged reward.
+    "alpha0.1-average-ratio1": PACKAGE_DEFAULTS
+    | {"snapshot_every": 1, "reopt_average": True}
+    | {"disc_updates": None, "disc_sample_ratio": 1.0},
 }
 # Keys of a setting that the sweep reads, never passed to AIRLCallback.
 SWEEP_KEYS = ("snapshot_every", "reopt_average")
