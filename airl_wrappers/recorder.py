@@ -69,6 +69,7 @@ class RolloutRecorder:
         self.env_rewards = np.zeros((n_steps, n_envs), np.float32)
         self.terminated = np.zeros((n_steps, n_envs), np.float32)
         self._first = np.zeros((n_envs, obs_dim), np.float32)  # s of the rollout's first step
+        self._returned_as_emitted = self.returned  # `start` reshapes it to the VecEnv's obs
         # The step (counted across rollouts) at which each env's current episode began, and
         # at each termination the length of the episode it ended (for absorbing states).
         self._steps_so_far = 0
@@ -129,6 +130,9 @@ class RolloutRecorder:
         if not isinstance(raw, np.ndarray):
             raise TypeError("AIRLCallback does not support dict observations")
         self._first[:] = raw.reshape(self._first.shape)
+        # `returned` in the VecEnv's own observation shape (a view, as `returned` is
+        # contiguous), so that a step writes its observation without reshaping it.
+        self._returned_as_emitted = self.returned.reshape(len(self.returned), *raw.shape)
 
     def step(self, locals_: dict[str, Any]) -> bool:
         """Record one VecEnv step from SB3's ``locals``; True if an episode truly terminated."""
@@ -137,12 +141,12 @@ class RolloutRecorder:
             new_obs = np.asarray(self.vec_normalize.get_original_obs())
         else:
             new_obs = locals_["new_obs"]
-        self.returned[t] = new_obs.reshape(self._first.shape)
+        self._returned_as_emitted[t] = new_obs
         self.acts[t] = locals_["clipped_actions"]
         self.env_rewards[t] = locals_["rewards"]
         self._steps_so_far += 1
         any_terminated = False
-        if dones.any():
+        if np.count_nonzero(dones):  # a third of ``dones.any()``'s cost on a few envs
             infos = locals_["infos"]
             for i in np.flatnonzero(dones):
                 self._ends.append((t, int(i), self._terminal(infos[i])))
