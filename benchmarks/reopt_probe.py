@@ -10,6 +10,8 @@ transfer from one that does not re-optimise at all). ``--imitation ENV`` takes t
 ``benchmarks.imitation``'s ENV instead of a task's, on ENV itself (Table 2's rewards).
 ``--shaped`` pays f = g + γ·h(s′) − h(s) instead of g (``LearnedRewardWrapper(shaped=True)``):
 potential-based shaping by the learned h, which leaves g's optimal policy unchanged on any body.
+``--entropy-weight α`` trains the learner on the learned reward − α·log π (``EntropyBonus``), as
+the authors' transfer script did (inverse_rl's ``scripts/ant_transfer_disabled.py``: 0.1).
 Resumable: the same command continues from the last checkpoint.
 """
 
@@ -21,6 +23,7 @@ from pathlib import Path
 import torch
 
 from benchmarks.common import positive_int
+from benchmarks.entropy_bonus import EntropyBonus
 from benchmarks.imitation import ENVS
 from benchmarks.phases import Phase, train_phase, true_return
 from benchmarks.transfer_tasks import TASKS
@@ -42,6 +45,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--shaped", action="store_true", help="pay f = g + γ·h(s') − h(s), not g alone"
+    )
+    parser.add_argument(
+        "--entropy-weight",
+        type=float,
+        help="re-optimise the learned reward − α·log π (clipped log π; benchmarks.entropy_bonus)",
     )
     parser.add_argument("--eval-episodes", type=positive_int, default=20)
     parser.add_argument("--workdir", type=Path, required=True)
@@ -69,6 +77,7 @@ def main(argv: list[str] | None = None) -> int:
         norm_reward=args.norm_reward,
         reward=args.reward,
         shaped=args.shaped,
+        callbacks=[EntropyBonus(args.entropy_weight)] if args.entropy_weight else [],
         progress=False,
     )
     torch.set_num_threads(1)

@@ -47,6 +47,7 @@ from benchmarks import (
     transfer,
     wrapper_overhead,
 )
+from benchmarks.entropy_bonus import EntropyBonus
 from benchmarks.grid import NO_AIRL, Grid, changed_defaults
 from benchmarks.maze_metrics import arena, reward_metrics
 from benchmarks.phases import Phase, read_curve, train_phase
@@ -797,6 +798,22 @@ def test_reopt_probe_shaped_flag_pays_f_and_is_off_by_default(
     assert [p.shaped for p in phases] == [False, True]
     assert {p.env_id for p in phases} == {"airl_wrappers/ValidationAntRear-v0"}
     assert all(p.reward == reward for p in phases)
+
+
+def test_reopt_probe_entropy_weight_adds_the_bonus_and_is_off_by_default(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    phases = capture_phases(monkeypatch, reopt_probe)
+    env = gym.make("airl_wrappers/PointMazeValidation-v0")
+    net = RewardNet(RewardNetConfig(2, 2, state_only=True))
+    reward = save_reward_file(tmp_path / "r.airl", net, env.observation_space, env.action_space)
+    argv = [str(reward), "--task", "ant-validation-rear", "--workdir", str(tmp_path / "w")]
+    for extra in ([], ["--entropy-weight", "0.1"]):
+        with pytest.raises(StopPhase):
+            reopt_probe.main([*argv, *extra])
+    assert phases[0].callbacks == []
+    (bonus,) = phases[1].callbacks
+    assert isinstance(bonus, EntropyBonus) and bonus.alpha == 0.1
 
 
 def test_validation_maze_and_weight_decay_reach_the_runs(
