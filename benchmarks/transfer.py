@@ -19,6 +19,8 @@ actions, ``--eval-episodes`` episodes):
 - ``random``: uniform random actions on the test env.
 
 ``--reopt-shaped`` re-optimises f = g + γ·h(s′) − h(s) instead of g (session 38's E13).
+``--reopt-entropy-weight α`` re-optimises the learned reward − α·log π (``EntropyBonus``), as
+the authors' transfer script did with α = 0.1 (session 42's E18).
 
 ``--algo ppo`` makes every learner above, the oracle's included, SB3's PPO instead of TRPO.
 
@@ -43,7 +45,8 @@ others from their last checkpoint. Started once per core, the copies share the g
 takes a pair no live copy holds); the last one to finish writes the summary. ``--scale-from
 OUT/transfer_<task>`` takes the oracle's and random's finished runs from another grid whose
 settings differ only in what those two never read (``--steps``, ``--gail-steps``,
-``--reopt-shaped``, the demonstrations, and the reward's and discriminator's flags), so a row of
+``--reopt-shaped``, ``--reopt-entropy-weight``, the demonstrations, and the reward's and
+discriminator's flags), so a row of
 its own reruns neither.
 """
 
@@ -60,6 +63,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch
+from stable_baselines3.common.callbacks import BaseCallback
 
 import airl_wrappers.envs  # noqa: F401  (registers the maze and ant envs)
 from airl_wrappers.data import demos_key, demos_path
@@ -76,6 +80,7 @@ from benchmarks.common import (
     with_n_steps,
 )
 from benchmarks.curves import Panel
+from benchmarks.entropy_bonus import EntropyBonus
 from benchmarks.grid import METHOD_OPTIONS, Grid, report, summarize
 from benchmarks.maze_figure import plot_maze_reward
 from benchmarks.maze_metrics import reward_metrics
@@ -90,7 +95,7 @@ METHODS = ("airl_state_only", "airl_state_action", "gail", "oracle", "random")
 # between grids that differ in these alone: the reward-learning phases' budget, reward and
 # discriminator, the demonstrations and how a learned reward is paid.
 SCALE_UNREAD = frozenset(
-    {"steps", "gail_steps", "reopt_shaped", "demos"}
+    {"steps", "gail_steps", "reopt_shaped", "reopt_entropy_weight", "demos"}
     | {"policy_reward", "entropy_weight", "g_hidden", *AIRL_FLAGS}
 )
 
@@ -133,7 +138,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="take the oracle's and random's finished runs from another transfer grid's outputs "
         "(OUT/transfer_<task>, as it wrote them) instead of running them again; its settings "
         "must differ from these in nothing they read (the AIRL and GAIL budgets, "
-        "--reopt-shaped, the demonstrations and the reward's and discriminator's flags may)",
+        "--reopt-shaped, --reopt-entropy-weight, the demonstrations and the reward's and "
+        "discriminator's flags may)",
     )
     demos = parser.add_mutually_exclusive_group()
     demos.add_argument(
@@ -152,6 +158,13 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="the AIRL methods re-optimise f = g + γ·h(s') − h(s), not g: the learned h as "
         "potential-based shaping, which leaves g's optimal policy unchanged on any body",
+    )
+    parser.add_argument(
+        "--reopt-entropy-weight",
+        type=float,
+        metavar="ALPHA",
+        help="the AIRL methods re-optimise the learned reward − α·log π (clipped log π; "
+        "benchmarks.entropy_bonus), as the authors' transfer script did with 0.1",
     )
     add_common_flags(parser)
     return parser
@@ -175,6 +188,8 @@ def settings_of(args: argparse.Namespace) -> tuple[Task, dict[str, Any]]:
     # Only when given, so that the grids run without them keep their hash.
     if args.reopt_shaped:
         settings["reopt_shaped"] = True
+    if args.reopt_entropy_weight:
+        settings["reopt_entropy_weight"] = args.reopt_entropy_weight
     if args.demos is not None:
         settings["demos"] = str(args.demos)
     if args.sampled_demos:
@@ -231,7 +246,16 @@ def make_methods(
                 g_hidden=task.g_hidden,
             )
             reward, shaped = run / "reward.airl", args.reopt_shaped
-            reopt = Phase(task.test_id, task.transfer_steps, reward=reward, shaped=shaped, **common)
+            alpha = args.reopt_entropy_weight
+            bonus: list[BaseCallback] = [EntropyBonus(alpha)] if alpha else []
+            reopt = Phase(
+                task.test_id,
+                task.transfer_steps,
+                reward=reward,
+                shaped=shaped,
+                callbacks=bonus,
+                **common,
+            )
             policy = train_phase(run / "reopt", reopt, seed + 1)  # fresh policy, other seed
             mean, std = true_return(policy, task.test_id, episodes, seed)
             steps = task.steps + task.transfer_steps

@@ -10,6 +10,7 @@ from typing import Any
 import pytest
 
 from benchmarks import transfer
+from benchmarks.entropy_bonus import EntropyBonus
 from tests.conftest import StopPhase, capture_phases
 
 
@@ -51,6 +52,22 @@ def test_reopt_shaped_pays_f_in_the_re_optimisation_only_and_enters_settings_whe
     ]
 
 
+def test_reopt_entropy_weight_adds_the_bonus_to_the_re_optimisation_only(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    phases = capture_phases(monkeypatch, transfer, stop=lambda phase: phase.airl is None)
+    monkeypatch.setattr(transfer, "true_return", lambda *args: (0.0, 0.0))
+    for extra in ([], ["--reopt-entropy-weight", "0.1"]):
+        args = transfer.build_parser().parse_args(["--task", "pointmaze", *extra])
+        task, settings = transfer.settings_of(args)
+        assert settings.get("reopt_entropy_weight") == (0.1 if extra else None)  # old hash kept
+        with pytest.raises(StopPhase):
+            transfer.make_methods(task, tmp_path, args)["airl_state_only"](0)
+    assert [len(p.callbacks) for p in phases] == [0, 0, 0, 1]  # AIRL, reopt, AIRL, reopt
+    (bonus,) = phases[3].callbacks
+    assert isinstance(bonus, EntropyBonus) and bonus.alpha == 0.1
+
+
 def test_the_oracle_and_random_read_none_of_the_settings_scale_from_may_differ_in(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -59,6 +76,7 @@ def test_the_oracle_and_random_read_none_of_the_settings_scale_from_may_differ_i
     monkeypatch.setattr(transfer, "true_return", lambda policy, *args: seen.append(args) or (0, 0))
     plain = ["--task", "ant"]
     changed = [*plain, "--steps", "1000", "--gail-steps", "2000", "--reopt-shaped"]
+    changed += ["--reopt-entropy-weight", "0.1"]
     changed += ["--policy-reward", "f", "--entropy-weight", "0.5", "--g-hidden", "8"]
     changed += ["--disc-grad-penalty", "0.01", "--obs-scaling", "none", "--sampled-demos"]
     settings = []
