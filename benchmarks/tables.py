@@ -41,6 +41,7 @@ LABELS = {
     "airl_state_action": "AIRL, state-action",
     "airl_state_only": "AIRL, state-only",
     "airl_state_only_f": "AIRL, state-only, re-optimised on f",
+    "airl_state_only_entropy": "AIRL, state-only, re-optimised on g − 0.1·log π",
     "airl_state_only_held_out": "AIRL, state-only, λ chosen on a held-out body",
     "airl_state_action_held_out": "AIRL, state-action, λ chosen on a held-out body",
     "gail": "GAIL",
@@ -107,14 +108,17 @@ CURRENT = {
 # rows are the package defaults' again after `average_reward` became one (session 33). A row
 # named (grid, method) takes that grid's method under a row name of its own: step 11's
 # state-only rewards re-optimised on f (session 39), beside step 10's row, which it does not
-# replace. Swimmer's rows of that kind are its two AIRL cells at the gradient penalty that a
-# held-out swimmer chose (λ = 0, session 40), beside the package default's rows.
+# replace, and step 12's re-optimised on g − 0.1·log π as the authors' transfer did (session
+# 42), which replaces nothing either. Swimmer's rows of that kind are its two AIRL cells at the
+# gradient penalty that a held-out swimmer chose (λ = 0, session 40), beside the package
+# default's rows.
 ROWS_FROM: dict[str, dict[str, str | tuple[str, str]]] = {
     "transfer_ant": {
         "gail": "session29/transfer_ant",
         "airl_state_only": "session33/ant_average/transfer_ant",
         "airl_state_action": "session35/ant_average_sa/transfer_ant",
         "airl_state_only_f": ("session38/ant_shaped/transfer_ant", "airl_state_only"),
+        "airl_state_only_entropy": ("session42/ant_entropy/transfer_ant", "airl_state_only"),
     },
     "transfer_pointmaze": {
         "airl_state_only": "session33/maze_average/transfer_pointmaze",
@@ -163,8 +167,8 @@ def render(directory: Path, current: bool = True) -> str:
     each table names the file each column was read from."""
     transfer = {task: _load(directory, f"transfer_{task}", current) for task in PAPER_TRANSFER}
     imitation = {env: _load(directory, f"imitation_{env}", current) for env in PAPER_IMITATION}
-    methods_1 = ["airl_state_action", "airl_state_only", "airl_state_only_f", "gail", "oracle"]
-    methods_1 += ["random"]
+    methods_1 = ["airl_state_action", "airl_state_only", "airl_state_only_f"]
+    methods_1 += ["airl_state_only_entropy", "gail", "oracle", "random"]
     methods_2 = ["gail", "airl_state_action", "airl_state_only", "airl_state_action_held_out"]
     methods_2 += ["airl_state_only_held_out", "trpo", "expert", "random"]
     ours_1 = {task: summary for task, (summary, _) in transfer.items()}
