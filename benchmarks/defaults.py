@@ -36,7 +36,7 @@ from benchmarks.common import (
     reopt_reward,
     snapshot_kwargs,
 )
-from benchmarks.entropy_bonus import EntropyBonus
+from benchmarks.entropy_bonus import entropy_bonus_callbacks
 from benchmarks.grid import Grid, report, summarize
 from benchmarks.phases import Phase, learned_return, train_phase, true_return
 
@@ -162,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
             algo=args.reopt_algo,
             reward=reward,
             shaped=args.reopt_shaped,
-            callbacks=[EntropyBonus(alpha)] if alpha else [],
+            callbacks=entropy_bonus_callbacks(alpha),
             **(common if same else common | {"n_envs": 1}),
         )
         tried = []

@@ -62,3 +62,9 @@ class EntropyBonus(BaseCallback):
         buffer.compute_returns_and_advantage(
             last_values=self.locals["values"], dones=self.locals["dones"]
         )
+
+
+def entropy_bonus_callbacks(alpha: float | None) -> list[BaseCallback]:
+    """The callbacks a re-optimising learner takes for an ``--…-entropy-weight`` flag:
+    one `EntropyBonus` when α is given, none when it is not (or 0)."""
+    return [EntropyBonus(alpha)] if alpha else []

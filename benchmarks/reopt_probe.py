@@ -23,7 +23,7 @@ from pathlib import Path
 import torch
 
 from benchmarks.common import positive_int
-from benchmarks.entropy_bonus import EntropyBonus
+from benchmarks.entropy_bonus import entropy_bonus_callbacks
 from benchmarks.imitation import ENVS
 from benchmarks.phases import Phase, train_phase, true_return
 from benchmarks.transfer_tasks import TASKS
@@ -77,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
         norm_reward=args.norm_reward,
         reward=args.reward,
         shaped=args.shaped,
-        callbacks=[EntropyBonus(args.entropy_weight)] if args.entropy_weight else [],
+        callbacks=entropy_bonus_callbacks(args.entropy_weight),
         progress=False,
     )
     torch.set_num_threads(1)

@@ -46,8 +46,7 @@ takes a pair no live copy holds); the last one to finish writes the summary. ``-
 OUT/transfer_<task>`` takes the oracle's and random's finished runs from another grid whose
 settings differ only in what those two never read (``--steps``, ``--gail-steps``,
 ``--reopt-shaped``, ``--reopt-entropy-weight``, the demonstrations, and the reward's and
-discriminator's flags), so a row of
-its own reruns neither.
+discriminator's flags), so a row of its own reruns neither.
 """
 
 from __future__ import annotations
@@ -63,7 +62,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch
-from stable_baselines3.common.callbacks import BaseCallback
 
 import airl_wrappers.envs  # noqa: F401  (registers the maze and ant envs)
 from airl_wrappers.data import demos_key, demos_path
@@ -80,7 +78,7 @@ from benchmarks.common import (
     with_n_steps,
 )
 from benchmarks.curves import Panel
-from benchmarks.entropy_bonus import EntropyBonus
+from benchmarks.entropy_bonus import entropy_bonus_callbacks
 from benchmarks.grid import METHOD_OPTIONS, Grid, report, summarize
 from benchmarks.maze_figure import plot_maze_reward
 from benchmarks.maze_metrics import reward_metrics
@@ -246,8 +244,7 @@ def make_methods(
                 g_hidden=task.g_hidden,
             )
             reward, shaped = run / "reward.airl", args.reopt_shaped
-            alpha = args.reopt_entropy_weight
-            bonus: list[BaseCallback] = [EntropyBonus(alpha)] if alpha else []
+            bonus = entropy_bonus_callbacks(args.reopt_entropy_weight)
             reopt = Phase(
                 task.test_id,
                 task.transfer_steps,

@@ -12,7 +12,7 @@ from sb3_contrib import TRPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
 from airl_wrappers.gae import gae_advantages
-from benchmarks.entropy_bonus import EntropyBonus
+from benchmarks.entropy_bonus import EntropyBonus, entropy_bonus_callbacks
 
 
 class Spy(BaseCallback):
@@ -85,3 +85,9 @@ def test_bonus_is_minus_alpha_log_pi_of_the_executed_action_and_gae_is_recompute
 def test_alpha_must_be_positive() -> None:
     with pytest.raises(ValueError, match="alpha must be > 0"):
         EntropyBonus(0.0)
+
+
+def test_a_flag_gives_one_bonus_and_no_flag_none() -> None:
+    assert entropy_bonus_callbacks(None) == [] and entropy_bonus_callbacks(0.0) == []
+    (bonus,) = entropy_bonus_callbacks(0.1)
+    assert isinstance(bonus, EntropyBonus) and bonus.alpha == 0.1
