@@ -15,7 +15,8 @@ from typing import Any, Literal
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
-from airl_wrappers.callback_relabel import DIVERGED, BufferRelabel
+from airl_wrappers.callback_lag import DISC_WORKERS, LaggedRounds
+from airl_wrappers.callback_relabel import BufferRelabel
 from airl_wrappers.callback_setup import (
     RewardModelSetup,
     absorbing_choices,
@@ -23,10 +24,11 @@ from airl_wrappers.callback_setup import (
     log_pi_floor,
     require_on_policy,
 )
-from airl_wrappers.callback_state import CallbackState, snapshot_every, snapshot_path
+from airl_wrappers.callback_state import CallbackState, snapshot_every
 from airl_wrappers.demonstrations import Demonstrations
+from airl_wrappers.disc_worker import DiscWorker
 from airl_wrappers.discriminator import DiscriminatorTrainer
-from airl_wrappers.errors import one_of, require_count, require_finite, require_number
+from airl_wrappers.errors import one_of, require_count, require_number
 from airl_wrappers.formats import load_demonstrations
 from airl_wrappers.obs_scaling import ObsScaling, RunningMoments, check_obs_scaling
 from airl_wrappers.replay import RolloutReplay, rollout_rows, with_absorbing_rows
@@ -35,7 +37,7 @@ from airl_wrappers.reward_net import GAILNet, RewardNet
 NEGATIVE_ALPHA = "a negative α rewards the policy for being certain"
 
 
-class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback):
+class AIRLCallback(LaggedRounds, BufferRelabel, RewardModelSetup, CallbackState, BaseCallback):
     """Learn an AIRL reward while an SB3 on-policy algorithm (TRPO, PPO, A2C) trains on it.
 
     The defaults were chosen on held-out point mazes and on Pendulum's selection seeds
@@ -171,6 +173,13 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
             replay, and the average keeps them. Chosen in session 33 (docs/api.md gives the
             numbers). Needs observation scaling fixed for the run (not ``"running"``, nor
             ``"auto"``/``"shrink"`` on unbounded dimensions).
+        disc_worker: ``"off"`` fits the discriminator on each rollout, then relabels it.
+            ``"inline"`` and ``"process"`` relabel each rollout one round behind, by the
+            discriminator fitted through the previous one, and fit on it after:
+            ``"process"`` in a background process while SB3 updates the policy and collects
+            the next rollout (CPU only; it hides the fit's cost on a second core),
+            ``"inline"`` in this process, the same numbers without a second process
+            (`airl_wrappers.disc_worker`). Metrics of a fit are logged one round later.
     """
 
     def __init__(
@@ -205,6 +214,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         save_reward_path: str | os.PathLike[str] | None = None,
         save_reward_every: int | None = None,
         average_reward: bool = True,
+        disc_worker: Literal["off", "inline", "process"] = "off",
         verbose: int = 0,
     ) -> None:
         super().__init__(verbose)
@@ -243,6 +253,9 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         if not isinstance(average_reward, bool):
             raise TypeError(f"average_reward must be True or False, got {average_reward!r}")
         self.average_reward = average_reward
+        self.disc_worker = one_of("disc_worker", disc_worker, DISC_WORKERS)
+        self.worker: DiscWorker | None = None
+        self._pending_metrics: dict[str, float] = {}
         self.average_net: RewardNet | None = None
         self.obs_moments: RunningMoments | None = None
         self.replay = RolloutReplay(replay_iterations, replay)  # it names a bad ``replay``
@@ -258,6 +271,7 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
     def _init_callback(self) -> None:
         require_on_policy(self.model)
         self._set_up_run()
+        self.start_worker()
 
     # --- during the rollout --------------------------------------------------------------
     def _on_rollout_start(self) -> None:
@@ -284,22 +298,18 @@ class AIRLCallback(BufferRelabel, RewardModelSetup, CallbackState, BaseCallback)
         if self.uses_absorbing:
             weights = self._absorbing_weights(rec.terminated_lengths)
             replayed = with_absorbing_rows(rows, weights)
+        if self.disc_worker != "off":
+            self.lagged_round(rows, replayed)
+            return
         self.replay.add(replayed, self.generator)
         if self.obs_moments is not None:
             self._update_scale(rows["obs"])
         metrics = self.train_discriminator()
-        round_ = f"AIRLCallback round {self.n_rounds + 1} (after {self.num_timesteps} steps)"
-        require_finite(list(metrics.values()), f"{round_}: the discriminator's metrics", DIVERGED)
+        self.check_metrics(metrics)
         reward = self.relabel(rows)
-        self.n_rounds += 1
-        self._update_average()
-        metrics |= self.probe(rows)
-        self.log_round(metrics, reward)
-        self.watch_log_pi(metrics, round_)
-        if self.save_reward_every and self.n_rounds % self.save_reward_every == 0:
-            assert self.save_reward_path is not None
-            self.save_reward(snapshot_path(self.save_reward_path, self.n_rounds), live=True)
+        self.end_round(metrics | self.probe(rows), reward)
 
     def _on_training_end(self) -> None:
+        self.stop_worker()
         if self.save_reward_path is not None:
             self.save_reward(self.save_reward_path)

@@ -16,6 +16,7 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize
 
 from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
+from airl_wrappers.disc_worker import DiscJob, run_steps
 from airl_wrappers.errors import LogPiLockWarning, log_pi_lock_message
 from airl_wrappers.metrics import pearson
 from airl_wrappers.policy_log_prob import policy_log_prob, uses_clipped_log_pi
@@ -96,20 +97,20 @@ class DiscriminatorRounds:
         log_pi = torch.where(absorbing.bool(), torch.zeros_like(log_pi), log_pi)
         return Batch(obs, acts, next_obs, terminated, log_pi, absorbing)
 
-    def train_discriminator(self) -> dict[str, float]:
-        """``disc_updates`` steps on expert vs replayed policy samples; mean metrics.
+    def _disc_batches(self) -> tuple[Batch, Batch, dict[str, float]]:
+        """A round's expert and replayed rows for every step, with log π under the current
+        policy, and each class's mean −log π.
 
-        The policy does not change during these steps, so log π of every sampled row is
+        The policy does not change during the steps, so log π of every sampled row is
         computed in one pass up front: the same numbers as per step, at a fraction of the cost.
         """
-        assert self.trainer is not None
         n, size = self.n_disc_updates(), self.disc_batch_size
         idx = draw(len(self.expert["obs"]), n * size, self.generator, self.expert["weight"])
         expert = self._batch({k: v[idx] for k, v in self.expert.items()})
         policy = self._batch(
             self.replay.sample(n * size, self.generator, self.replay_current_share)
         )
-        totals = {
+        neg_log_pi = {
             f"{name}_neg_log_pi": float(-_live_mean(b.log_pi, b))
             for name, b in (("expert", expert), ("policy", policy))
         }
@@ -123,28 +124,34 @@ class DiscriminatorRounds:
             mean = _live_mean(policy.log_pi, policy)
             for batch in (expert, policy):
                 batch.log_pi = torch.where(batch.absorbing.bool(), mean, batch.log_pi)
-        every = self.disc_grad_penalty_every
-        penalised = len(range(0, n, every))
-        for i in range(n):
-            rows = slice(i * size, (i + 1) * size)
-            # every=1 calls step as it always did, so such runs stay bit-identical
-            # a penalised step stands for the steps up to the next one, so a round's weight
-            # is n·λ whether or not k divides n
-            lazy = () if every == 1 else (float(min(every, n - i)) if i % every == 0 else 0.0,)
-            for key, value in self.trainer.step(
-                expert.rows(rows), policy.rows(rows), *lazy
-            ).items():
-                # the penalty's mean is over the steps that computed it
-                share = penalised if key == "grad_penalty" else n
-                totals[key] = totals.get(key, 0.0) + value / share
-        return totals
+        return expert, policy, neg_log_pi
 
-    def log_round(self, metrics: dict[str, float], reward: np.ndarray) -> None:
-        """Record a round's metrics, the relabelled reward's mean, the replay's size and r_abs
-        under ``airl/``."""
+    def train_discriminator(self) -> dict[str, float]:
+        """``disc_updates`` steps on expert vs replayed policy samples; mean metrics."""
+        assert self.trainer is not None
+        expert, policy, metrics = self._disc_batches()
+        n, size = self.n_disc_updates(), self.disc_batch_size
+        steps = run_steps(self.trainer, expert, policy, n, size, self.disc_grad_penalty_every)
+        return metrics | steps
+
+    def disc_job(self) -> tuple[DiscJob, dict[str, float]]:
+        """The same round as `train_discriminator`, as a job for ``disc_worker`` (its
+        penalty draws from a seed of their own), and the classes' mean −log π."""
+        assert self.reward_net is not None
+        expert, policy, metrics = self._disc_batches()
+        seed = int(torch.randint(2**62, (), generator=self.generator))
+        state = {k: v.detach().clone() for k, v in self.reward_net.state_dict().items()}
+        n, size = self.n_disc_updates(), self.disc_batch_size
+        job = DiscJob(state, expert, policy, n, size, self.disc_grad_penalty_every, seed)
+        return job, metrics
+
+    def log_round(self, metrics: dict[str, float], reward: np.ndarray | None) -> None:
+        """Record a round's metrics, the relabelled reward's mean (if given), the replay's size
+        and r_abs under ``airl/``."""
         for key, value in metrics.items():
             self.logger.record(f"airl/{key}", value)
-        self.logger.record("airl/reward_mean", float(reward.mean()))
+        if reward is not None:
+            self.logger.record("airl/reward_mean", float(reward.mean()))
         self.logger.record("airl/replay_size", len(self.replay))
         if self.reward_net is not None and self.reward_net.absorbing_logit is not None:
             r_abs = float(self.reward_net.absorbing_logit.detach())

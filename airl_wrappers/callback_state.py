@@ -47,6 +47,7 @@ class CallbackState:
     model: Any
     # Set by load_state_dict before the model is known; the callback applies it at set-up.
     _pending_state: dict[str, Any] | None
+    settle: Any  # LaggedRounds': brings a lagged fit and its worker's Adam state home
     absorbing_log_pi: str
     absorbing_lr_scale: float | str
     recorder: RolloutRecorder  # built at set-up, before a pending state is applied
@@ -61,6 +62,7 @@ class CallbackState:
         update would otherwise change a snapshot already taken.
         """
         assert self.reward_net is not None and self.trainer is not None
+        self.settle()  # a lagged fit still pending joins the state it belongs to
         state = {
             "config": self.reward_net.config.to_dict(),
             "reward_net": self.reward_net.state_dict(),
@@ -161,6 +163,8 @@ class CallbackState:
         ``live=True``, as the ``save_reward_every`` snapshots are) the current round's."""
         if self.reward_net is None:
             raise RuntimeError("no reward yet: call model.learn(..., callback=this) first")
+        if not live:
+            self.settle()  # the lagged schedule's pending fit belongs to the reward
         if isinstance(self.reward_net, GAILNet):
             raise AIRLError(
                 "GAIL's discriminator is not a reward that transfers; save the policy "

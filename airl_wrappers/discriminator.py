@@ -123,6 +123,13 @@ class DiscriminatorTrainer:
         absorbing_lr_scale: float = 1.0,
     ):
         self.reward_net = reward_net
+        # what builds a twin of this trainer (in `disc_worker`'s child process)
+        self.settings = {
+            "lr": lr,
+            "weight_decay": weight_decay,
+            "grad_penalty": grad_penalty,
+            "absorbing_lr_scale": absorbing_lr_scale,
+        }
         r_abs = reward_net.absorbing_logit
         params: Any = reward_net.parameters()
         if own_absorbing_group(absorbing_lr_scale, r_abs is not None):

@@ -18,6 +18,7 @@ from torch import nn
 
 from airl_wrappers import AIRLCallback, average_rewards, load_reward, snapshot_path
 from airl_wrappers.atomic import atomic_write_bytes
+from airl_wrappers.callback_lag import DISC_WORKERS
 from airl_wrappers.cli_parser import positive_int
 from airl_wrappers.obs_scaling import OBS_SCALINGS
 from airl_wrappers.replay import REPLAYS
@@ -94,6 +95,7 @@ def add_common_flags(parser: argparse.ArgumentParser) -> None:
     add("--absorbing-weight", choices=("episode", "horizon"), help="weight of absorbing rows")
     add("--absorbing-log-pi", choices=("zero", "mean"), help="log π of the absorbing action")
     add("--absorbing-lr-scale", type=float, help="r_abs's learning rate over disc_lr")
+    add("--disc-worker", choices=DISC_WORKERS, help="fit, then relabel (off), or one round behind")
     add(
         "--average-reward",
         type=on_off,
@@ -137,6 +139,7 @@ AIRL_FLAGS = (
     "absorbing_log_pi",
     "absorbing_lr_scale",
     "average_reward",
+    "disc_worker",
 )
 
 

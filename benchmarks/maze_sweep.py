@@ -140,6 +140,10 @@ SETTINGS: dict[str, dict[str, Any]] = {
     "alpha0.1-average-ratio1": PACKAGE_DEFAULTS
     | {"snapshot_every": 1, "reopt_average": True}
     | {"disc_updates": None, "disc_sample_ratio": 1.0},
+    # Session 43's E19: E8's averaged default, relabelled one round behind the fit.
+    "alpha0.1-average-lag": PACKAGE_DEFAULTS
+    | {"snapshot_every": 1, "reopt_average": True}
+    | {"disc_worker": "inline"},
 }
 # Keys of a setting that the sweep reads, never passed to AIRLCallback.
 SWEEP_KEYS = ("snapshot_every", "reopt_average")

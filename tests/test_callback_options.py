@@ -23,7 +23,7 @@ from airl_wrappers import (
     load_reward,
     snapshot_path,
 )
-from airl_wrappers.callback import DIVERGED
+from airl_wrappers.callback_relabel import DIVERGED
 from airl_wrappers.discriminator import Batch
 from airl_wrappers.errors import HORIZON_MESSAGE, NonFiniteError, VariableHorizonWarning
 from airl_wrappers.metrics import pearson

@@ -1,0 +1,260 @@
+"""The discriminator's fit as a job, run one round behind: here, or in a second process.
+
+With ``AIRLCallback(disc_worker="inline" | "process")`` each rollout is relabelled by the
+discriminator as it stood before that rollout joined the replay, and the fit on it becomes a
+`DiscJob`. ``"inline"`` runs the job at once, in this process; ``"process"`` runs it in a
+background Python process while SB3 updates the policy and collects the next rollout, which
+hides the fit's cost on a second core. Both run `run_job` on the same inputs, so they compute
+the same numbers, and ``"inline"`` reproduces a ``"process"`` run without a second process.
+
+Plain torch, like the discriminator: log π arrives in the job's batches, computed by the
+callback, which owns the policy.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import pickle
+import subprocess
+import sys
+from dataclasses import dataclass
+from typing import IO, Any, Protocol
+
+import torch
+
+from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
+
+WORKER_FAILED = (
+    "disc_worker='inline' runs the same schedule in this process, without a second one"
+)
+
+
+@dataclass
+class DiscJob:
+    """One round's fit: the reward model's state to start from, the expert and replayed rows
+    of every step (``steps`` × ``size`` each, log π included), and the seed of the penalty's
+    interpolation draws."""
+
+    net_state: dict[str, torch.Tensor]
+    expert: Batch
+    policy: Batch
+    steps: int
+    size: int
+    penalty_every: int
+    seed: int
+
+
+@dataclass
+class DiscResult:
+    """A finished job: the reward model's state after the fit, and the steps' mean metrics."""
+
+    net_state: dict[str, torch.Tensor]
+    metrics: dict[str, float]
+
+
+def run_steps(
+    trainer: DiscriminatorTrainer,
+    expert: Batch,
+    policy: Batch,
+    steps: int,
+    size: int,
+    every: int,
+) -> dict[str, float]:
+    """``steps`` discriminator steps of ``size`` rows per class, the gradient penalty on every
+    ``every``-th; the steps' mean metrics (the penalty's over the steps that computed it)."""
+    totals: dict[str, float] = {}
+    penalised = len(range(0, steps, every))
+    for i in range(steps):
+        rows = slice(i * size, (i + 1) * size)
+        # every=1 calls step as it always did, so such runs stay bit-identical; a penalised
+        # step stands for the steps up to the next one, so a round's weight is n·λ whether or
+        # not k divides n
+        lazy = () if every == 1 else (float(min(every, steps - i)) if i % every == 0 else 0.0,)
+        for key, value in trainer.step(expert.rows(rows), policy.rows(rows), *lazy).items():
+            share = penalised if key == "grad_penalty" else steps
+            totals[key] = totals.get(key, 0.0) + value / share
+    return totals
+
+
+def run_job(trainer: DiscriminatorTrainer, job: DiscJob) -> DiscResult:
+    """Fit ``trainer``'s reward model from ``job.net_state`` on the job's rows."""
+    net = trainer.reward_net
+    net.load_state_dict(job.net_state)
+    kept = trainer.generator
+    trainer.generator = torch.Generator(device=job.expert.obs.device).manual_seed(job.seed)
+    try:
+        metrics = run_steps(
+            trainer, job.expert, job.policy, job.steps, job.size, job.penalty_every
+        )
+    finally:
+        trainer.generator = kept
+    state = {k: v.detach().clone() for k, v in net.state_dict().items()}
+    return DiscResult(state, metrics)
+
+
+class DiscWorker(Protocol):
+    """Where jobs run: `submit` one, `collect` its result (None if none is pending)."""
+
+    def submit(self, job: DiscJob) -> None: ...
+    def collect(self) -> DiscResult | None: ...
+    def optimizer_state(self) -> dict[str, Any]: ...
+    def close(self) -> None: ...
+
+
+class InlineWorker:
+    """Runs each job at once on the callback's own trainer."""
+
+    def __init__(self, trainer: DiscriminatorTrainer):
+        self.trainer = trainer
+        self._result: DiscResult | None = None
+
+    def submit(self, job: DiscJob) -> None:
+        assert self._result is None, "collect the pending job's result first"
+        self._result = run_job(self.trainer, job)
+
+    def collect(self) -> DiscResult | None:
+        result, self._result = self._result, None
+        return result
+
+    def optimizer_state(self) -> dict[str, Any]:
+        return self.trainer.optimizer.state_dict()
+
+    def close(self) -> None:
+        self._result = None
+
+
+class ProcessWorker:
+    """Runs jobs in a child Python process (``python -m airl_wrappers.disc_worker``) that
+    holds a copy of the trainer, reward model and Adam state included.
+
+    A fresh interpreter, not ``multiprocessing``: spawning re-imports the user's main script,
+    which breaks scripts without an ``if __name__ == "__main__"`` guard, and forking a process
+    whose torch threads are running can deadlock. Messages are pickles over the child's pipes;
+    both ends are this package.
+    """
+
+    def __init__(self, trainer: DiscriminatorTrainer):
+        env = dict(os.environ)
+        # the child imports this package from wherever the parent found it
+        env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
+        self._process = subprocess.Popen(
+            [sys.executable, "-m", "airl_wrappers.disc_worker"],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            env=env,
+        )
+        self._pending = False
+        net = copy.deepcopy(trainer.reward_net).cpu()
+        self._send(("start", net, trainer.settings, trainer.optimizer.state_dict()))
+
+    def submit(self, job: DiscJob) -> None:
+        assert not self._pending, "collect the pending job's result first"
+        self._send(("fit", job))
+        self._pending = True
+
+    def collect(self) -> DiscResult | None:
+        if not self._pending:
+            return None
+        self._pending = False
+        result = self._receive()
+        assert isinstance(result, DiscResult)
+        return result
+
+    def optimizer_state(self) -> dict[str, Any]:
+        assert not self._pending, "collect the pending job's result first"
+        self._send(("optimizer",))
+        state = self._receive()
+        assert isinstance(state, dict)
+        return state
+
+    def close(self) -> None:
+        if self._process.poll() is None:
+            try:
+                self._send(("close",))
+                self._process.wait(timeout=10)
+            except (AIRLWorkerError, subprocess.TimeoutExpired):
+                self._process.kill()
+                self._process.wait()
+        for pipe in (self._process.stdin, self._process.stdout):
+            if pipe is not None:
+                pipe.close()
+
+    def __del__(self) -> None:  # a callback dropped mid-run leaves no process behind
+        if getattr(self, "_process", None) is not None and self._process.poll() is None:
+            self._process.kill()
+
+    def _send(self, message: tuple[Any, ...]) -> None:
+        assert self._process.stdin is not None
+        try:
+            pickle.dump(message, self._process.stdin, protocol=pickle.HIGHEST_PROTOCOL)
+            self._process.stdin.flush()
+        except (BrokenPipeError, OSError) as err:
+            raise self._died() from err
+
+    def _receive(self) -> object:
+        assert self._process.stdout is not None
+        try:
+            kind, payload = pickle.load(self._process.stdout)
+        except (EOFError, OSError, pickle.UnpicklingError) as err:
+            raise self._died() from err
+        if kind == "error":
+            raise AIRLWorkerError(
+                f"the discriminator's worker process failed:\n{payload}\n{WORKER_FAILED}"
+            )
+        return payload
+
+    def _died(self) -> AIRLWorkerError:
+        try:
+            code = self._process.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            code = None
+        return AIRLWorkerError(
+            f"the discriminator's worker process ended unexpectedly (exit code {code}; its "
+            f"error, if any, is on stderr above). {WORKER_FAILED}"
+        )
+
+
+class AIRLWorkerError(RuntimeError):
+    """The discriminator's worker process failed or ended."""
+
+
+def serve(inbox: IO[bytes], outbox: IO[bytes]) -> None:
+    """The child's loop: build the trainer, then answer jobs until told to close."""
+    torch.set_num_threads(1)  # small networks: calls cost more than rows
+    trainer: DiscriminatorTrainer | None = None
+    while True:
+        try:
+            message = pickle.load(inbox)
+        except EOFError:  # the parent is gone
+            return
+        kind = message[0]
+        try:
+            if kind == "close":
+                return
+            if kind == "start":
+                net, settings, optimizer_state = message[1:]
+                trainer = DiscriminatorTrainer(net, **settings)
+                trainer.optimizer.load_state_dict(optimizer_state)
+                continue  # nothing to answer
+            assert trainer is not None, "a job before the trainer"
+            reply: object = (
+                run_job(trainer, message[1]) if kind == "fit" else trainer.optimizer.state_dict()
+            )
+            answer: tuple[str, object] = ("ok", reply)
+        except Exception:  # the parent raises it, with this traceback
+            import traceback
+
+            answer = ("error", traceback.format_exc())
+        pickle.dump(answer, outbox, protocol=pickle.HIGHEST_PROTOCOL)
+        outbox.flush()
+
+
+if __name__ == "__main__":
+    # The package's own module, not this __main__ copy, so the classes pickle by their names.
+    from airl_wrappers.disc_worker import serve as _serve
+
+    # Only pickles go to the parent: anything printed goes to stderr instead.
+    _outbox = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
+    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
+    _serve(sys.stdin.buffer, _outbox)
