@@ -173,13 +173,9 @@ class AIRLCallback(LaggedRounds, BufferRelabel, RewardModelSetup, CallbackState,
             replay, and the average keeps them. Chosen in session 33 (docs/api.md gives the
             numbers). Needs observation scaling fixed for the run (not ``"running"``, nor
             ``"auto"``/``"shrink"`` on unbounded dimensions).
-        disc_worker: ``"off"`` fits the discriminator on each rollout, then relabels it.
-            ``"inline"`` and ``"process"`` relabel each rollout one round behind, by the
-            discriminator fitted through the previous one, and fit on it after:
-            ``"process"`` in a background process while SB3 updates the policy and collects
-            the next rollout (CPU only; it hides the fit's cost on a second core),
-            ``"inline"`` in this process, the same numbers without a second process
-            (`airl_wrappers.disc_worker`). Metrics of a fit are logged one round later.
+        disc_worker: ``"off"`` fits the discriminator on each rollout, then relabels it;
+            ``"inline"`` and ``"process"`` relabel one round behind the fit, ``"process"``
+            fitting in a second process meanwhile (`airl_wrappers.disc_worker`).
     """
 
     def __init__(

@@ -15,8 +15,8 @@ from gymnasium import spaces
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize
 
-from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
 from airl_wrappers.disc_worker import DiscJob, run_steps
+from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
 from airl_wrappers.errors import LogPiLockWarning, log_pi_lock_message
 from airl_wrappers.metrics import pearson
 from airl_wrappers.policy_log_prob import policy_log_prob, uses_clipped_log_pi

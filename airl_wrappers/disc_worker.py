@@ -2,10 +2,11 @@
 
 With ``AIRLCallback(disc_worker="inline" | "process")`` each rollout is relabelled by the
 discriminator as it stood before that rollout joined the replay, and the fit on it becomes a
-`DiscJob`. ``"inline"`` runs the job at once, in this process; ``"process"`` runs it in a
-background Python process while SB3 updates the policy and collects the next rollout, which
-hides the fit's cost on a second core. Both run `run_job` on the same inputs, so they compute
-the same numbers, and ``"inline"`` reproduces a ``"process"`` run without a second process.
+`DiscJob`. ``"inline"`` runs the job in this process when it is collected; ``"process"`` runs
+it in a background Python process while SB3 updates the policy and collects the next
+rollout, which hides the fit's cost on a second core. Both run `run_job` on the same inputs,
+so they compute the same numbers, and ``"inline"`` reproduces a ``"process"`` run without a
+second process.
 
 Plain torch, like the discriminator: log π arrives in the job's batches, computed by the
 callback, which owns the policy.
@@ -25,9 +26,7 @@ import torch
 
 from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
 
-WORKER_FAILED = (
-    "disc_worker='inline' runs the same schedule in this process, without a second one"
-)
+WORKER_FAILED = "disc_worker='inline' runs the same schedule in this process, without a second one"
 
 
 @dataclass
@@ -84,9 +83,7 @@ def run_job(trainer: DiscriminatorTrainer, job: DiscJob) -> DiscResult:
     kept = trainer.generator
     trainer.generator = torch.Generator(device=job.expert.obs.device).manual_seed(job.seed)
     try:
-        metrics = run_steps(
-            trainer, job.expert, job.policy, job.steps, job.size, job.penalty_every
-        )
+        metrics = run_steps(trainer, job.expert, job.policy, job.steps, job.size, job.penalty_every)
     finally:
         trainer.generator = kept
     state = {k: v.detach().clone() for k, v in net.state_dict().items()}
@@ -103,25 +100,26 @@ class DiscWorker(Protocol):
 
 
 class InlineWorker:
-    """Runs each job at once on the callback's own trainer."""
+    """Runs each job on the callback's own trainer when its result is collected, so the
+    reward model between a submit and its collection is the one a worker process leaves."""
 
     def __init__(self, trainer: DiscriminatorTrainer):
         self.trainer = trainer
-        self._result: DiscResult | None = None
+        self._job: DiscJob | None = None
 
     def submit(self, job: DiscJob) -> None:
-        assert self._result is None, "collect the pending job's result first"
-        self._result = run_job(self.trainer, job)
+        assert self._job is None, "collect the pending job's result first"
+        self._job = job
 
     def collect(self) -> DiscResult | None:
-        result, self._result = self._result, None
-        return result
+        job, self._job = self._job, None
+        return None if job is None else run_job(self.trainer, job)
 
     def optimizer_state(self) -> dict[str, Any]:
         return self.trainer.optimizer.state_dict()
 
     def close(self) -> None:
-        self._result = None
+        self._job = None
 
 
 class ProcessWorker:

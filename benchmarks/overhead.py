@@ -9,7 +9,9 @@ shared host whose speed drifts between runs (other tenants' load), the paired CP
 is the one least moved by the drift. It also reports the share of each AIRL run's own wall
 time spent inside the callback's hooks ("in-run"): measured within one run, so immune to
 drift, but blind to what the callback costs SB3's own code indirectly (caches), so it is an
-upper bound on the ratio, printed beside the others, not instead of them.
+upper bound on the ratio, printed beside the others, not instead of them. With
+``disc_worker="process"`` the hooks' time includes waiting for the worker, and CPU time
+includes the worker's own.
 Demonstrations come from a random policy: the callback's cost does not depend on how good
 they are.
 
@@ -23,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import resource
 import sys
 import time
 from importlib.metadata import version
@@ -68,6 +71,16 @@ class TimedCallback(CallbackList):
     def update_locals(self, locals_: dict[str, Any]) -> None:
         self._timed(lambda: super(TimedCallback, self).update_locals(locals_))
 
+    def on_training_end(self) -> None:  # a worker process's last fit is collected here
+        self._timed(super().on_training_end)
+
+
+def cpu_seconds() -> float:
+    """CPU time of this process and of its children that have ended (``disc_worker="process"``
+    closes its child before ``learn`` returns), so a second process's work is counted."""
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
+
 
 def run(
     env_id: str, steps: int, seed: int, demos: Any | None, kwargs: dict[str, Any] | None = None
@@ -79,11 +92,11 @@ def run(
     callback = None
     if demos is not None:
         callback = TimedCallback(AIRLCallback(demos, seed=seed, **(kwargs or {})))
-    start, cpu = time.perf_counter(), time.process_time()
+    start, cpu = time.perf_counter(), cpu_seconds()
     model.learn(steps, callback=callback)
     wall = time.perf_counter() - start
     share = callback.seconds / wall if callback is not None else 0.0
-    return steps / wall, steps / (time.process_time() - cpu), share
+    return steps / wall, steps / (cpu_seconds() - cpu), share
 
 
 Run = tuple[float, float, float]  # steps/s by wall clock and CPU time, share in the callback

@@ -1,0 +1,163 @@
+"""The lagged schedule (``disc_worker``): rollout k relabelled by the fit through rollout k − 1,
+the same numbers in a worker process as inline, and the worker's failures named."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import torch
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+
+from airl_wrappers import AIRLCallback, Demonstrations
+from airl_wrappers.disc_worker import AIRLWorkerError, ProcessWorker
+from airl_wrappers.reward_net import RewardNet
+from tests.test_callback import Probe
+from tests.test_callback_options import pendulum_trpo
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+class StartNet(BaseCallback):
+    """The reward model as the AIRL callback built it, before any fit."""
+
+    def __init__(self, airl: AIRLCallback) -> None:
+        super().__init__()
+        self.airl, self.net = airl, None
+
+    def _on_training_start(self) -> None:
+        assert self.airl.reward_net is not None
+        self.net = {k: v.clone() for k, v in self.airl.reward_net.state_dict().items()}
+
+    def _on_step(self) -> bool:
+        return True
+
+
+def lagged_run(demos: Demonstrations, mode: str, rollouts: int) -> tuple[AIRLCallback, Any]:
+    model = pendulum_trpo()
+    airl = AIRLCallback(demos, seed=0, disc_batch_size=16, disc_worker=mode)
+    probe, start = Probe(airl), StartNet(airl)
+    model.learn(64 * rollouts, callback=CallbackList([airl, probe, start]))
+    return airl, (probe, start)
+
+
+def g_reward(net_state: dict[str, torch.Tensor], config: Any, snap: dict[str, Any]) -> np.ndarray:
+    net = RewardNet(config)
+    net.load_state_dict(net_state)
+    with torch.no_grad():
+        g = net.g(torch.as_tensor(snap["obs"]), torch.as_tensor(snap["actions"])).numpy()
+    return g.reshape(snap["rewards"].shape) - 0.1 * snap["log_probs"].reshape(g.shape)
+
+
+def test_each_rollout_is_relabelled_by_the_fit_through_the_one_before(
+    pendulum_demos: Demonstrations,
+) -> None:
+    airl, (probe, start) = lagged_run(pendulum_demos, "inline", 3)
+    first, second, third = probe.snapshots
+    config = airl.reward_net.config  # type: ignore[union-attr]
+    # rollout 1 by the untrained model, which no fit has moved yet at its end
+    for key, value in start.net.items():
+        assert torch.equal(first["net"][key], value)
+    np.testing.assert_allclose(first["rewards"], g_reward(start.net, config, first), atol=1e-5)
+    # rollout 2 by the fit on rollout 1: a different model, and its rewards
+    assert not torch.equal(second["net"]["g_net.0.weight"], start.net["g_net.0.weight"])
+    expected = g_reward(second["net"], config, second)
+    np.testing.assert_allclose(second["rewards"], expected, atol=1e-5)
+    assert third["logged"]["airl/disc_loss"] > 0  # the fit's metrics, one round on
+    # the last fit is collected when training ends: three fits for three rollouts
+    assert airl.n_rounds == 3 and airl.worker is None
+
+
+def test_off_relabels_after_the_fit(pendulum_demos: Demonstrations) -> None:
+    airl, (probe, start) = lagged_run(pendulum_demos, "off", 1)
+    assert not torch.equal(probe.snapshots[0]["net"]["g_net.0.weight"], start.net["g_net.0.weight"])
+
+
+def test_a_worker_process_computes_what_inline_does(pendulum_demos: Demonstrations) -> None:
+    inline, (inline_probe, _) = lagged_run(pendulum_demos, "inline", 3)
+    process, (process_probe, _) = lagged_run(pendulum_demos, "process", 3)
+    for a, b in zip(inline_probe.snapshots, process_probe.snapshots, strict=True):
+        np.testing.assert_array_equal(a["rewards"], b["rewards"])
+    for key, value in inline.reward_net.state_dict().items():  # type: ignore[union-attr]
+        assert torch.equal(value, process.reward_net.state_dict()[key])  # type: ignore[union-attr]
+    # the worker's Adam state came home with the last fit
+    a, b = inline.trainer.optimizer.state_dict(), process.trainer.optimizer.state_dict()  # type: ignore[union-attr]
+    for key in a["state"]:
+        assert torch.equal(a["state"][key]["exp_avg_sq"], b["state"][key]["exp_avg_sq"])
+
+
+class Checkpoints(BaseCallback):
+    """Takes the AIRL callback's state at every rollout start, as a checkpointing run does."""
+
+    def __init__(self, airl: AIRLCallback) -> None:
+        super().__init__()
+        self.airl = airl
+
+    def _on_rollout_start(self) -> None:
+        if self.airl.reward_net is not None:
+            self.airl.state_dict()
+
+    def _on_step(self) -> bool:
+        return True
+
+
+def test_a_checkpoint_between_rounds_changes_no_number(pendulum_demos: Demonstrations) -> None:
+    plain, _ = lagged_run(pendulum_demos, "process", 3)
+    model = pendulum_trpo()
+    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, disc_worker="process")
+    model.learn(64 * 3, callback=CallbackList([airl, Checkpoints(airl)]))
+    for key, value in plain.reward_net.state_dict().items():  # type: ignore[union-attr]
+        assert torch.equal(value, airl.reward_net.state_dict()[key])  # type: ignore[union-attr]
+    assert airl.n_rounds == plain.n_rounds == 3
+
+
+def test_a_script_without_a_main_guard_can_use_a_worker_process() -> None:
+    # multiprocessing's spawn would re-run this script in the child and fail
+    script = (
+        "import gymnasium as gym\n"
+        "from sb3_contrib import TRPO\n"
+        "from airl_wrappers import AIRLCallback, collect_demonstrations\n"
+        "demos = collect_demonstrations(lambda o: [0.0], gym.make('Pendulum-v1'), 2, seed=0)\n"
+        "airl = AIRLCallback(demos, seed=0, disc_batch_size=16, disc_worker='process')\n"
+        "model = TRPO('MlpPolicy', 'Pendulum-v1', n_steps=64, batch_size=64, seed=0)\n"
+        "model.learn(192, callback=airl)\n"
+        "print('rounds', airl.n_rounds)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "rounds 3" in done.stdout
+
+
+def test_a_worker_process_that_dies_is_named(pendulum_demos: Demonstrations) -> None:
+    model = pendulum_trpo()
+    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, disc_worker="process")
+    model.learn(64, callback=airl)  # builds the trainer; the worker is closed after
+    assert airl.trainer is not None
+    worker = ProcessWorker(airl.trainer)
+    worker._process.kill()
+    worker._process.wait()
+    job, _ = airl.disc_job()
+    with pytest.raises(AIRLWorkerError, match="ended unexpectedly.*disc_worker='inline'"):
+        worker.submit(job)
+        worker.collect()
+    worker.close()
+
+
+def test_a_worker_process_needs_the_cpu(pendulum_demos: Demonstrations) -> None:
+    model = pendulum_trpo()
+    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, disc_worker="process")
+    model.learn(64, callback=airl)
+    airl.device = torch.device("meta")  # as a model on a GPU would have it
+    with pytest.raises(ValueError, match="disc_worker='inline'"):
+        airl.start_worker()
+
+
+def test_an_unknown_worker_is_refused(pendulum_demos: Demonstrations) -> None:
+    with pytest.raises(ValueError, match='disc_worker must be .*"process", got .thread.'):
+        AIRLCallback(pendulum_demos, disc_worker="thread")  # type: ignore[arg-type]
