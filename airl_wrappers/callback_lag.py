@@ -5,7 +5,8 @@ by the discriminator fitted through rollout k − 1, and the fit on rollout k is
 A round ends (`end_round`: counted, averaged, logged, snapshotted) when its fit is collected:
 at the next rollout end, when training ends, or when a checkpoint is taken (`settle`). Between
 a submit and its collection nothing reads the reward model, so collecting early changes no
-number: a resumed run continues as if never stopped.
+number: a resumed run continues as if never stopped. ``n_rounds`` counts collected fits, so
+code that names a checkpoint by it calls `settle` first.
 """
 
 from __future__ import annotations

@@ -2,6 +2,7 @@
 checkpoint after every round (rollout + discriminator + policy update), atomically.
 
     python tests/resume_worker.py OUT --rounds N [--resume DIR --round R [--plain]] [--sde]
+        [--disc-worker off|inline|process]
 
 Round r's checkpoint is written at the start of rollout r + 1 (and at the end of training),
 the one point of SB3's loop where the policy update of rollout r is done and nothing of rollout
@@ -56,9 +57,14 @@ def names(round_: int) -> dict[str, str]:
     }
 
 
-def make_airl() -> AIRLCallback:
+def make_airl(disc_worker: str = "off") -> AIRLCallback:
     return AIRLCallback(
-        demos_path("Pendulum-v1"), seed=0, disc_updates=4, disc_batch_size=32, replay_iterations=20
+        demos_path("Pendulum-v1"),
+        seed=0,
+        disc_updates=4,
+        disc_batch_size=32,
+        replay_iterations=20,
+        disc_worker=disc_worker,  # type: ignore[arg-type]
     )
 
 
@@ -99,6 +105,7 @@ class Checkpointer(BaseCallback):
 
     def save(self) -> None:
         assert isinstance(self.model, TRPO)
+        self.airl.settle()  # a lagged fit in flight counts once collected
         files = names(self.airl.n_rounds)
         self.airl.save_checkpoint(self.out / files["airl"])
         atomic_write(self.out / files["model"], self.model.save)
@@ -150,10 +157,11 @@ def main() -> None:
     parser.add_argument("--round", type=int, help="which round of --resume")
     parser.add_argument("--plain", action="store_true", help="resume from SB3's format only")
     parser.add_argument("--sde", action="store_true", help="gSDE exploration")
+    parser.add_argument("--disc-worker", default="off", help="AIRLCallback's disc_worker")
     args = parser.parse_args()
     torch.set_num_threads(1)
     args.out.mkdir(parents=True, exist_ok=True)
-    airl = make_airl()
+    airl = make_airl(args.disc_worker)
     restore: dict[str, Any] | None = None
     if args.resume is None:
         model = TRPO(

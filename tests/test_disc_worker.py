@@ -3,8 +3,10 @@ the same numbers in a worker process as inline, and the worker's failures named.
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -147,6 +149,43 @@ def test_a_worker_process_that_dies_is_named(pendulum_demos: Demonstrations) -> 
         worker.submit(job)
         worker.collect()
     worker.close()
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_a_worker_process_ends_with_its_killed_parent() -> None:
+    script = (
+        "import gymnasium as gym, time\n"
+        "from sb3_contrib import TRPO\n"
+        "from airl_wrappers import AIRLCallback, collect_demonstrations\n"
+        "demos = collect_demonstrations(lambda o: [0.0], gym.make('Pendulum-v1'), 2, seed=0)\n"
+        "airl = AIRLCallback(demos, seed=0, disc_batch_size=16, disc_worker='process')\n"
+        "model = TRPO('MlpPolicy', 'Pendulum-v1', n_steps=64, batch_size=64, seed=0)\n"
+        "airl.init_callback(model)\n"
+        "print(airl.worker._process.pid, flush=True)\n"
+        "time.sleep(600)\n"
+    )
+    parent = subprocess.Popen(
+        [sys.executable, "-c", script], cwd=ROOT, stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert parent.stdout is not None
+        child = int(parent.stdout.readline())
+    finally:
+        parent.send_signal(signal.SIGKILL)
+        parent.wait()
+    deadline = time.monotonic() + 30
+    while running(child) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not running(child), "the worker process outlived its parent"
+
+
+def running(pid: int) -> bool:
+    """Whether ``pid`` runs: it exists and has not ended (a zombie, waiting for its reaper)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, IndexError):
+        return False
+    return state != "Z"
 
 
 def test_a_worker_process_needs_the_cpu(pendulum_demos: Demonstrations) -> None:

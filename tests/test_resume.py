@@ -121,15 +121,15 @@ class Runs:
     full: Path
     resumed: Path
     round: int  # the last round the killed process checkpointed
-    sde: bool
+    flags: list[str]
     checked: list[str] = field(default_factory=list)  # files verified complete while it ran
 
 
-def kill_after_checkpoint(out: Path, sde: bool) -> Runs:
+def kill_after_checkpoint(out: Path, flags: list[str]) -> Runs:
     """Start an endless run, watch its files, SIGKILL it once round KILL_AFTER is saved."""
     out.mkdir()
-    proc = worker(out, 10**6, *(["--sde"] if sde else [])).proc
-    runs = Runs(out, out.parent / "full", out.parent / "resumed", -1, sde)
+    proc = worker(out, 10**6, *flags).proc
+    runs = Runs(out, out.parent / "full", out.parent / "resumed", -1, flags)
     seen: set[str] = set()
     deadline = time.monotonic() + 90
     try:
@@ -157,12 +157,16 @@ def kill_after_checkpoint(out: Path, sde: bool) -> Runs:
     return runs
 
 
-@pytest.fixture(scope="module", params=[False, True], ids=["gaussian", "gsde"])
+# A lagged discriminator in a worker process: its pending fit is collected into each
+# checkpoint, and the killed parent's child ends with its pipe.
+FLAGS = {"gaussian": [], "gsde": ["--sde"], "worker": ["--disc-worker", "process"]}
+
+
+@pytest.fixture(scope="module", params=list(FLAGS))
 def runs(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Runs:
-    sde: bool = request.param
-    base = tmp_path_factory.mktemp("gsde" if sde else "gaussian")
-    runs = kill_after_checkpoint(base / "killed", sde)
-    flags = ["--sde"] if sde else []
+    flags = FLAGS[request.param]
+    base = tmp_path_factory.mktemp(request.param)
+    runs = kill_after_checkpoint(base / "killed", flags)
     end = runs.round + MORE
     resume = ["--resume", str(runs.killed), "--round", str(runs.round)]
     finish(worker(runs.full, end, *flags), worker(runs.resumed, end, *flags, *resume))
@@ -213,7 +217,7 @@ def test_resumed_replay_holds_the_rollouts_from_before_the_kill(runs: Runs) -> N
 
 def test_sb3_format_alone_does_not_resume_exactly(runs: Runs) -> None:
     """Control: without RNG states and envs, the AIRL state restores but the run diverges."""
-    if runs.sde:
+    if runs.flags:
         pytest.skip("one control is enough")
     plain = runs.full.parent / "plain"
     resume = ["--resume", str(runs.full), "--round", str(runs.round), "--plain"]
