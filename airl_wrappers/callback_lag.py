@@ -116,12 +116,9 @@ class LaggedRounds:
         self.end_round(metrics, None)
 
     def settle(self) -> None:
-        """Bring this process's trainer up to date: the pending fit collected and, from a
-        worker process, its Adam state copied back (for a checkpoint or the run's end)."""
+        """Collect the pending fit, if any (for a checkpoint, a reward file or the run's end):
+        then this process's reward model and Adam hold every fit so far."""
         self.finish_pending()
-        if isinstance(self.worker, ProcessWorker):
-            assert self.trainer is not None
-            self.trainer.optimizer.load_state_dict(self.worker.optimizer_state())
 
     def stop_worker(self) -> None:
         """Settle and close this ``learn`` call's worker, if it has one."""

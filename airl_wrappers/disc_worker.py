@@ -17,6 +17,7 @@ from __future__ import annotations
 import copy
 import os
 import pickle
+import select
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -46,10 +47,12 @@ class DiscJob:
 
 @dataclass
 class DiscResult:
-    """A finished job: the reward model's state after the fit, and the steps' mean metrics."""
+    """A finished job: the reward model's state after the fit, the steps' mean metrics and,
+    from a worker process, Adam's state after the fit (``None`` inline: the trainer is it)."""
 
     net_state: dict[str, torch.Tensor]
     metrics: dict[str, float]
+    optimizer_state: dict[str, Any] | None = None
 
 
 def run_steps(
@@ -76,10 +79,15 @@ def run_steps(
     return totals
 
 
-def run_job(trainer: DiscriminatorTrainer, job: DiscJob) -> DiscResult:
-    """Fit ``trainer``'s reward model from ``job.net_state`` on the job's rows."""
+def run_job(
+    trainer: DiscriminatorTrainer, job: DiscJob, optimizer_state: dict[str, Any] | None = None
+) -> DiscResult:
+    """Fit ``trainer``'s reward model from ``job.net_state`` (and Adam from
+    ``optimizer_state``, where given) on the job's rows."""
     net = trainer.reward_net
     net.load_state_dict(job.net_state)
+    if optimizer_state is not None:
+        trainer.optimizer.load_state_dict(optimizer_state)
     kept = trainer.generator
     trainer.generator = torch.Generator(device=job.expert.obs.device).manual_seed(job.seed)
     try:
@@ -95,7 +103,6 @@ class DiscWorker(Protocol):
 
     def submit(self, job: DiscJob) -> None: ...
     def collect(self) -> DiscResult | None: ...
-    def optimizer_state(self) -> dict[str, Any]: ...
     def close(self) -> None: ...
 
 
@@ -115,60 +122,75 @@ class InlineWorker:
         job, self._job = self._job, None
         return None if job is None else run_job(self.trainer, job)
 
-    def optimizer_state(self) -> dict[str, Any]:
-        return self.trainer.optimizer.state_dict()
-
     def close(self) -> None:
         self._job = None
 
 
 class ProcessWorker:
-    """Runs jobs in a child Python process (``python -m airl_wrappers.disc_worker``) that
-    holds a copy of the trainer, reward model and Adam state included.
+    """Runs jobs in a child Python process (``python -m airl_wrappers.disc_worker_main``).
 
     A fresh interpreter, not ``multiprocessing``: spawning re-imports the user's main script,
     which breaks scripts without an ``if __name__ == "__main__"`` guard, and forking a process
     whose torch threads are running can deadlock. Messages are pickles over the child's pipes;
-    both ends are this package.
+    both ends are this package. Each job carries Adam's state there and back, so the child
+    holds nothing a job needs, and until the child has imported torch (a few seconds) jobs run
+    inline: a run pays no start-up wait, and gets the same numbers either way.
     """
 
     def __init__(self, trainer: DiscriminatorTrainer):
+        self.trainer = trainer
         env = dict(os.environ)
         # the child imports this package from wherever the parent found it
         env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
         self._process = subprocess.Popen(
-            [sys.executable, "-m", "airl_wrappers.disc_worker"],
+            [sys.executable, "-m", "airl_wrappers.disc_worker_main"],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             env=env,
         )
-        self._pending = False
-        net = copy.deepcopy(trainer.reward_net).cpu()
-        self._send(("start", net, trainer.settings, trainer.optimizer.state_dict()))
+        self._ready = self._started = False
+        self._sent = False
+        self._inline = InlineWorker(trainer)
+
+    def ready(self, timeout: float = 0.0) -> bool:
+        """Whether the child has started and waits for jobs (waiting up to ``timeout`` s)."""
+        if not self._ready:
+            stdout = self._process.stdout
+            assert stdout is not None
+            if os.name == "posix":  # elsewhere select takes no pipes: wait for the child
+                readable, _, _ = select.select([stdout], [], [], timeout)
+                if not readable:
+                    return False
+            self._ready = self._receive() == "ready"
+        return self._ready
 
     def submit(self, job: DiscJob) -> None:
-        assert not self._pending, "collect the pending job's result first"
-        self._send(("fit", job))
-        self._pending = True
+        assert not self._sent, "collect the pending job's result first"
+        if not self.ready():
+            self._inline.submit(job)
+            return
+        if not self._started:
+            net = copy.deepcopy(self.trainer.reward_net).cpu()
+            self._send(("start", net, self.trainer.settings))
+            self._started = True
+        self._send(("fit", job, self.trainer.optimizer.state_dict()))
+        self._sent = True
 
     def collect(self) -> DiscResult | None:
-        if not self._pending:
-            return None
-        self._pending = False
+        if not self._sent:
+            return self._inline.collect()
+        self._sent = False
         result = self._receive()
-        assert isinstance(result, DiscResult)
+        assert isinstance(result, DiscResult) and result.optimizer_state is not None
+        self.trainer.optimizer.load_state_dict(result.optimizer_state)
         return result
 
-    def optimizer_state(self) -> dict[str, Any]:
-        assert not self._pending, "collect the pending job's result first"
-        self._send(("optimizer",))
-        state = self._receive()
-        assert isinstance(state, dict)
-        return state
-
     def close(self) -> None:
+        self._inline.close()
         if self._process.poll() is None:
             try:
+                if not self._ready:
+                    raise subprocess.TimeoutExpired("", 0)  # still importing: nothing to lose
                 self._send(("close",))
                 self._process.wait(timeout=10)
             except (AIRLWorkerError, subprocess.TimeoutExpired):
@@ -218,8 +240,14 @@ class AIRLWorkerError(RuntimeError):
 
 
 def serve(inbox: IO[bytes], outbox: IO[bytes]) -> None:
-    """The child's loop: build the trainer, then answer jobs until told to close."""
+    """The child's loop: say it is ready, then answer jobs until told to close."""
     torch.set_num_threads(1)  # small networks: calls cost more than rows
+
+    def answer(message: tuple[str, object]) -> None:
+        pickle.dump(message, outbox, protocol=pickle.HIGHEST_PROTOCOL)
+        outbox.flush()
+
+    answer(("ok", "ready"))
     trainer: DiscriminatorTrainer | None = None
     while True:
         try:
@@ -231,28 +259,15 @@ def serve(inbox: IO[bytes], outbox: IO[bytes]) -> None:
             if kind == "close":
                 return
             if kind == "start":
-                net, settings, optimizer_state = message[1:]
+                net, settings = message[1:]
                 trainer = DiscriminatorTrainer(net, **settings)
-                trainer.optimizer.load_state_dict(optimizer_state)
                 continue  # nothing to answer
-            assert trainer is not None, "a job before the trainer"
-            reply: object = (
-                run_job(trainer, message[1]) if kind == "fit" else trainer.optimizer.state_dict()
-            )
-            answer: tuple[str, object] = ("ok", reply)
+            assert trainer is not None and kind == "fit", f"unexpected message {kind!r}"
+            job, optimizer_state = message[1:]
+            result = run_job(trainer, job, optimizer_state)
+            result.optimizer_state = trainer.optimizer.state_dict()
+            answer(("ok", result))
         except Exception:  # the parent raises it, with this traceback
             import traceback
 
-            answer = ("error", traceback.format_exc())
-        pickle.dump(answer, outbox, protocol=pickle.HIGHEST_PROTOCOL)
-        outbox.flush()
-
-
-if __name__ == "__main__":
-    # The package's own module, not this __main__ copy, so the classes pickle by their names.
-    from airl_wrappers.disc_worker import serve as _serve
-
-    # Only pickles go to the parent: anything printed goes to stderr instead.
-    _outbox = os.fdopen(os.dup(sys.stdout.fileno()), "wb")
-    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
-    _serve(sys.stdin.buffer, _outbox)
+            answer(("error", traceback.format_exc()))

@@ -3,6 +3,7 @@ the same numbers in a worker process as inline, and the worker's failures named.
 
 from __future__ import annotations
 
+import copy
 import signal
 import subprocess
 import sys
@@ -16,7 +17,7 @@ import torch
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
 from airl_wrappers import AIRLCallback, Demonstrations
-from airl_wrappers.disc_worker import AIRLWorkerError, ProcessWorker
+from airl_wrappers.disc_worker import AIRLWorkerError, ProcessWorker, run_job
 from airl_wrappers.reward_net import RewardNet
 from tests.test_callback import Probe
 from tests.test_callback_options import pendulum_trpo
@@ -86,8 +87,9 @@ def test_a_worker_process_computes_what_inline_does(pendulum_demos: Demonstratio
         np.testing.assert_array_equal(a["rewards"], b["rewards"])
     for key, value in inline.reward_net.state_dict().items():  # type: ignore[union-attr]
         assert torch.equal(value, process.reward_net.state_dict()[key])  # type: ignore[union-attr]
-    # the worker's Adam state came home with the last fit
-    a, b = inline.trainer.optimizer.state_dict(), process.trainer.optimizer.state_dict()  # type: ignore[union-attr]
+    # Adam's state is this process's at the end, whichever ran each fit
+    a = inline.trainer.optimizer.state_dict()  # type: ignore[union-attr]
+    b = process.trainer.optimizer.state_dict()  # type: ignore[union-attr]
     for key in a["state"]:
         assert torch.equal(a["state"][key]["exp_avg_sq"], b["state"][key]["exp_avg_sq"])
 
@@ -136,12 +138,42 @@ def test_a_script_without_a_main_guard_can_use_a_worker_process() -> None:
     assert "rounds 3" in done.stdout
 
 
+def test_a_ready_worker_process_fits_as_inline_does(pendulum_demos: Demonstrations) -> None:
+    model = pendulum_trpo()
+    airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16)
+    model.learn(64 * 2, callback=airl)
+    assert airl.trainer is not None and airl.reward_net is not None
+    twin = copy.deepcopy(airl.trainer)  # the same model and Adam state, run inline
+    worker = ProcessWorker(airl.trainer)
+    try:
+        assert worker.ready(timeout=60)
+        for _ in range(2):  # the second job starts from the first's Adam state
+            job, _ = airl.disc_job()
+            worker.submit(job)
+            result = worker.collect()
+            expected = run_job(twin, job)
+            assert result is not None and result.metrics == expected.metrics
+            for key, value in expected.net_state.items():
+                assert torch.equal(result.net_state[key], value)
+            airl.reward_net.load_state_dict(result.net_state)
+        for a, b in zip(
+            twin.optimizer.state_dict()["state"].values(),
+            airl.trainer.optimizer.state_dict()["state"].values(),
+            strict=True,
+        ):
+            assert torch.equal(a["exp_avg"], b["exp_avg"]) and a["step"] == b["step"]
+    finally:
+        worker.close()
+    assert worker._process.returncode == 0  # told to close, it ended cleanly
+
+
 def test_a_worker_process_that_dies_is_named(pendulum_demos: Demonstrations) -> None:
     model = pendulum_trpo()
     airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, disc_worker="process")
     model.learn(64, callback=airl)  # builds the trainer; the worker is closed after
     assert airl.trainer is not None
     worker = ProcessWorker(airl.trainer)
+    assert worker.ready(timeout=60)
     worker._process.kill()
     worker._process.wait()
     job, _ = airl.disc_job()
