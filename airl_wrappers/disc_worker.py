@@ -25,7 +25,7 @@ from typing import IO, Any, Protocol
 
 import torch
 
-from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
+from airl_wrappers.discriminator import Batch, DiscriminatorTrainer, adam
 
 WORKER_FAILED = "disc_worker='inline' runs the same schedule in this process, without a second one"
 
@@ -239,6 +239,15 @@ class AIRLWorkerError(RuntimeError):
     """The discriminator's worker process failed or ended."""
 
 
+def warm_up() -> None:
+    """Pay torch's one-off costs before the child says it is ready: its first optimizer step
+    imports more of torch (about 1 s here), which would otherwise stall the first job's pipe."""
+    weight = torch.nn.Parameter(torch.zeros(2, 2))
+    optimizer = adam([weight], lr=1e-3, weight_decay=0.0)
+    (weight @ torch.ones(2)).sum().backward()
+    optimizer.step()
+
+
 def serve(inbox: IO[bytes], outbox: IO[bytes]) -> None:
     """The child's loop: say it is ready, then answer jobs until told to close."""
     torch.set_num_threads(1)  # small networks: calls cost more than rows
@@ -247,6 +256,7 @@ def serve(inbox: IO[bytes], outbox: IO[bytes]) -> None:
         pickle.dump(message, outbox, protocol=pickle.HIGHEST_PROTOCOL)
         outbox.flush()
 
+    warm_up()
     answer(("ok", "ready"))
     trainer: DiscriminatorTrainer | None = None
     while True:
