@@ -14,6 +14,7 @@ callback, which owns the policy.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import os
 import pickle
@@ -142,12 +143,15 @@ class ProcessWorker:
         env = dict(os.environ)
         # the child imports this package from wherever the parent found it
         env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
-        self._process = subprocess.Popen(
-            [sys.executable, "-m", "airl_wrappers.disc_worker_main"],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            env=env,
-        )
+        try:
+            self._process = subprocess.Popen(
+                [sys.executable, "-m", "airl_wrappers.disc_worker_main"],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                env=env,
+            )
+        except OSError as err:
+            raise AIRLWorkerError(f"the discriminator's worker did not start: {err}") from err
         self._ready = self._started = False
         self._sent = False
         self._inline = InlineWorker(trainer)
@@ -186,19 +190,15 @@ class ProcessWorker:
         return result
 
     def close(self) -> None:
+        """Tell the child to end, without waiting: it ends on the pipe's close, and its exit
+        (an interpreter with torch loaded, about a second) costs the run nothing."""
         self._inline.close()
-        if self._process.poll() is None:
-            try:
-                if not self._ready:
-                    raise subprocess.TimeoutExpired("", 0)  # still importing: nothing to lose
-                self._send(("close",))
-                self._process.wait(timeout=10)
-            except (AIRLWorkerError, subprocess.TimeoutExpired):
-                self._process.kill()
-                self._process.wait()
+        if self._process.poll() is None and not self._ready:
+            self._process.kill()  # still importing: nothing to lose
         for pipe in (self._process.stdin, self._process.stdout):
             if pipe is not None:
-                pipe.close()
+                with contextlib.suppress(OSError):  # EOF on the child's stdin ends its loop
+                    pipe.close()
 
     def __del__(self) -> None:  # a callback dropped mid-run leaves no process behind
         if getattr(self, "_process", None) is not None and self._process.poll() is None:

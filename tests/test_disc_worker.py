@@ -164,7 +164,7 @@ def test_a_ready_worker_process_fits_as_inline_does(pendulum_demos: Demonstratio
             assert torch.equal(a["exp_avg"], b["exp_avg"]) and a["step"] == b["step"]
     finally:
         worker.close()
-    assert worker._process.returncode == 0  # told to close, it ended cleanly
+    assert worker._process.wait(timeout=30) == 0  # its pipe closed, it ended cleanly
 
 
 def test_a_worker_process_that_dies_is_named(pendulum_demos: Demonstrations) -> None:
