@@ -119,18 +119,21 @@ def test_a_checkpoint_between_rounds_changes_no_number(pendulum_demos: Demonstra
     assert airl.n_rounds == plain.n_rounds == 3
 
 
+# A user's script, top level only (no main guard), up to its model and callback.
+SCRIPT = (
+    "import time\n"
+    "import gymnasium as gym\n"
+    "from sb3_contrib import TRPO\n"
+    "from airl_wrappers import AIRLCallback, collect_demonstrations\n"
+    "demos = collect_demonstrations(lambda o: [0.0], gym.make('Pendulum-v1'), 2, seed=0)\n"
+    "airl = AIRLCallback(demos, seed=0, disc_batch_size=16, disc_worker='process')\n"
+    "model = TRPO('MlpPolicy', 'Pendulum-v1', n_steps=64, batch_size=64, seed=0)\n"
+)
+
+
 def test_a_script_without_a_main_guard_can_use_a_worker_process() -> None:
     # multiprocessing's spawn would re-run this script in the child and fail
-    script = (
-        "import gymnasium as gym\n"
-        "from sb3_contrib import TRPO\n"
-        "from airl_wrappers import AIRLCallback, collect_demonstrations\n"
-        "demos = collect_demonstrations(lambda o: [0.0], gym.make('Pendulum-v1'), 2, seed=0)\n"
-        "airl = AIRLCallback(demos, seed=0, disc_batch_size=16, disc_worker='process')\n"
-        "model = TRPO('MlpPolicy', 'Pendulum-v1', n_steps=64, batch_size=64, seed=0)\n"
-        "model.learn(192, callback=airl)\n"
-        "print('rounds', airl.n_rounds)\n"
-    )
+    script = SCRIPT + "model.learn(192, callback=airl)\nprint('rounds', airl.n_rounds)\n"
     done = subprocess.run(
         [sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120
     )
@@ -185,16 +188,8 @@ def test_a_worker_process_that_dies_is_named(pendulum_demos: Demonstrations) -> 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
 def test_a_worker_process_ends_with_its_killed_parent() -> None:
-    script = (
-        "import gymnasium as gym, time\n"
-        "from sb3_contrib import TRPO\n"
-        "from airl_wrappers import AIRLCallback, collect_demonstrations\n"
-        "demos = collect_demonstrations(lambda o: [0.0], gym.make('Pendulum-v1'), 2, seed=0)\n"
-        "airl = AIRLCallback(demos, seed=0, disc_batch_size=16, disc_worker='process')\n"
-        "model = TRPO('MlpPolicy', 'Pendulum-v1', n_steps=64, batch_size=64, seed=0)\n"
-        "airl.init_callback(model)\n"
-        "print(airl.worker._process.pid, flush=True)\n"
-        "time.sleep(600)\n"
+    script = SCRIPT + (
+        "airl.init_callback(model)\nprint(airl.worker._process.pid, flush=True)\ntime.sleep(600)\n"
     )
     parent = subprocess.Popen(
         [sys.executable, "-c", script], cwd=ROOT, stdout=subprocess.PIPE, text=True
