@@ -203,6 +203,7 @@ class ProcessWorker:
     def __del__(self) -> None:  # a callback dropped mid-run leaves no process behind
         if getattr(self, "_process", None) is not None and self._process.poll() is None:
             self._process.kill()
+            self._process.wait()  # reaped, so no zombie and no ResourceWarning
 
     def _send(self, message: tuple[Any, ...]) -> None:
         assert self._process.stdin is not None
@@ -249,7 +250,7 @@ def warm_up() -> None:
 
 
 def serve(inbox: IO[bytes], outbox: IO[bytes]) -> None:
-    """The child's loop: say it is ready, then answer jobs until told to close."""
+    """The child's loop: say it is ready, then answer jobs until its input closes."""
     torch.set_num_threads(1)  # small networks: calls cost more than rows
 
     def answer(message: tuple[str, object]) -> None:
@@ -266,8 +267,6 @@ def serve(inbox: IO[bytes], outbox: IO[bytes]) -> None:
             return
         kind = message[0]
         try:
-            if kind == "close":
-                return
             if kind == "start":
                 net, settings = message[1:]
                 trainer = DiscriminatorTrainer(net, **settings)

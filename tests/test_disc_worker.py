@@ -200,6 +200,8 @@ def test_a_worker_process_ends_with_its_killed_parent() -> None:
     finally:
         parent.send_signal(signal.SIGKILL)
         parent.wait()
+        assert parent.stdout is not None
+        parent.stdout.close()
     deadline = time.monotonic() + 30
     while running(child) and time.monotonic() < deadline:
         time.sleep(0.1)
