@@ -14,7 +14,9 @@ from typing import Any
 import numpy as np
 import pytest
 import torch
+from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.env_util import make_vec_env
 
 from airl_wrappers import AIRLCallback, Demonstrations
 from airl_wrappers.disc_worker import AIRLWorkerError, ProcessWorker, run_job
@@ -80,7 +82,22 @@ def test_off_relabels_after_the_fit(pendulum_demos: Demonstrations) -> None:
     assert not torch.equal(probe.snapshots[0]["net"]["g_net.0.weight"], start.net["g_net.0.weight"])
 
 
-def test_a_worker_process_computes_what_inline_does(pendulum_demos: Demonstrations) -> None:
+class ReadyWorker(ProcessWorker):
+    """A worker process waited for at its start, so that a short run's jobs all go to it."""
+
+    def __init__(self, trainer: Any) -> None:
+        super().__init__(trainer)
+        assert self.ready(timeout=60)
+
+
+@pytest.fixture
+def ready_workers(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr("airl_wrappers.callback_lag.ProcessWorker", ReadyWorker)
+
+
+def test_a_worker_process_computes_what_inline_does(
+    pendulum_demos: Demonstrations, ready_workers: None
+) -> None:
     inline, (inline_probe, _) = lagged_run(pendulum_demos, "inline", 3)
     process, (process_probe, _) = lagged_run(pendulum_demos, "process", 3)
     for a, b in zip(inline_probe.snapshots, process_probe.snapshots, strict=True):
@@ -92,6 +109,31 @@ def test_a_worker_process_computes_what_inline_does(pendulum_demos: Demonstratio
     b = process.trainer.optimizer.state_dict()  # type: ignore[union-attr]
     for key in a["state"]:
         assert torch.equal(a["state"][key]["exp_avg_sq"], b["state"][key]["exp_avg_sq"])
+
+
+@pytest.mark.parametrize("case", ["cartpole-absorbing", "pendulum-gail"])
+def test_terminations_and_gail_fit_alike_in_a_worker_process(
+    case: str,
+    pendulum_demos: Demonstrations,
+    cartpole_demos: Demonstrations,
+    ready_workers: None,
+) -> None:
+    rewards = []
+    for mode in ("inline", "process"):
+        if case == "cartpole-absorbing":  # true terminations: absorbing rows and r_abs
+            env = make_vec_env("CartPole-v1", n_envs=2, seed=1)
+            model: Any = PPO("MlpPolicy", env, n_steps=64, batch_size=64, n_epochs=1, seed=0)
+            airl = AIRLCallback(cartpole_demos, seed=0, disc_batch_size=16, disc_worker=mode)
+        else:
+            model = pendulum_trpo()
+            kwargs: Any = {"discriminator": "gail", "disc_worker": mode}
+            airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, **kwargs)
+        probe = Probe(airl)
+        model.learn(model.n_steps * model.n_envs * 3, callback=CallbackList([airl, probe]))
+        assert airl.n_rounds == 3
+        rewards.append([snap["rewards"] for snap in probe.snapshots])
+    for a, b in zip(*rewards, strict=True):
+        np.testing.assert_array_equal(a, b)
 
 
 class Checkpoints(BaseCallback):
@@ -109,7 +151,9 @@ class Checkpoints(BaseCallback):
         return True
 
 
-def test_a_checkpoint_between_rounds_changes_no_number(pendulum_demos: Demonstrations) -> None:
+def test_a_checkpoint_between_rounds_changes_no_number(
+    pendulum_demos: Demonstrations, ready_workers: None
+) -> None:
     plain, _ = lagged_run(pendulum_demos, "process", 3)
     model = pendulum_trpo()
     airl = AIRLCallback(pendulum_demos, seed=0, disc_batch_size=16, disc_worker="process")
