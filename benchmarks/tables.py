@@ -42,6 +42,7 @@ LABELS = {
     "airl_state_only": "AIRL, state-only",
     "airl_state_only_f": "AIRL, state-only, re-optimised on f",
     "airl_state_only_entropy": "AIRL, state-only, re-optimised on g − 0.1·log π",
+    "airl_state_only_lag": "AIRL, state-only, relabelled one round behind the fit",
     "airl_state_only_held_out": "AIRL, state-only, λ chosen on a held-out body",
     "airl_state_action_held_out": "AIRL, state-action, λ chosen on a held-out body",
     "gail": "GAIL",
@@ -109,7 +110,8 @@ CURRENT = {
 # named (grid, method) takes that grid's method under a row name of its own: step 11's
 # state-only rewards re-optimised on f (session 39), beside step 10's row, which it does not
 # replace, and step 12's re-optimised on g − 0.1·log π as the authors' transfer did (session
-# 42), which replaces nothing either. Swimmer's rows of that kind are its two AIRL cells at the
+# 42), and step 13's AIRL phase relabelled one round behind its fit (`disc_worker`, session
+# 43), which replace nothing either. Swimmer's rows of that kind are its two AIRL cells at the
 # gradient penalty that a held-out swimmer chose (λ = 0, session 40), beside the package
 # default's rows.
 ROWS_FROM: dict[str, dict[str, str | tuple[str, str]]] = {
@@ -119,6 +121,7 @@ ROWS_FROM: dict[str, dict[str, str | tuple[str, str]]] = {
         "airl_state_action": "session35/ant_average_sa/transfer_ant",
         "airl_state_only_f": ("session38/ant_shaped/transfer_ant", "airl_state_only"),
         "airl_state_only_entropy": ("session42/ant_entropy/transfer_ant", "airl_state_only"),
+        "airl_state_only_lag": ("session43/ant_lag/transfer_ant", "airl_state_only"),
     },
     "transfer_pointmaze": {
         "airl_state_only": "session33/maze_average/transfer_pointmaze",
@@ -168,7 +171,7 @@ def render(directory: Path, current: bool = True) -> str:
     transfer = {task: _load(directory, f"transfer_{task}", current) for task in PAPER_TRANSFER}
     imitation = {env: _load(directory, f"imitation_{env}", current) for env in PAPER_IMITATION}
     methods_1 = ["airl_state_action", "airl_state_only", "airl_state_only_f"]
-    methods_1 += ["airl_state_only_entropy", "gail", "oracle", "random"]
+    methods_1 += ["airl_state_only_entropy", "airl_state_only_lag", "gail", "oracle", "random"]
     methods_2 = ["gail", "airl_state_action", "airl_state_only", "airl_state_action_held_out"]
     methods_2 += ["airl_state_only_held_out", "trpo", "expert", "random"]
     ours_1 = {task: summary for task, (summary, _) in transfer.items()}

@@ -708,7 +708,8 @@ def test_tables_put_our_summary_beside_the_papers_numbers(tmp_path: Path) -> Non
     assert "| AIRL, state-only, re-optimised on f | — | — | -27.00 ± 10.00 (0.90) | — |" in text
     assert "its airl_state_only_f row from `session38/ant_shaped/transfer_ant.json`, its" in text
     entropy = "its airl_state_only_entropy row from `session42/ant_entropy/transfer_ant.json`"
-    assert f"{entropy} (not written yet)." in text
+    lag = "its airl_state_only_lag row from `session43/ant_lag/transfer_ant.json`"
+    assert f"{entropy} (not written yet), {lag} (not written yet)." in text
     assert "| AIRL, state-only | — | -8.82 | — | 130.30 |" in text  # step 10's row not written
     # --first: the first grids' top-level summaries, whatever CURRENT names.
     first = tables.render(tmp_path, current=False)
