@@ -3,7 +3,8 @@
 The one module that knows SB3's rollout buffer. At each rollout end it (1) adds the rollout to
 the replay of the last ``replay_iterations`` rollouts, (2) trains the discriminator on expert
 vs replayed samples, (3) relabels the buffer's rewards with f − α·log π, and (4) recomputes
-returns and advantages, which SB3 computed before ``on_rollout_end``.
+returns and advantages, which SB3 computed before ``on_rollout_end``. With a lagged
+``disc_worker`` it relabels first and fits after (`airl_wrappers.callback_lag`).
 """
 
 from __future__ import annotations
