@@ -18,7 +18,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.env_util import make_vec_env
 
-from airl_wrappers import AIRLCallback, Demonstrations
+from airl_wrappers import AIRLCallback, Demonstrations, load_reward
 from airl_wrappers.disc_worker import AIRLWorkerError, ProcessWorker, run_job
 from airl_wrappers.reward_net import RewardNet
 from tests.test_callback import Probe
@@ -134,6 +134,29 @@ def test_terminations_and_gail_fit_alike_in_a_worker_process(
         rewards.append([snap["rewards"] for snap in probe.snapshots])
     for a, b in zip(*rewards, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_lagged_snapshots_hold_each_fit_as_it_was_collected(
+    pendulum_demos: Demonstrations, tmp_path: Path
+) -> None:
+    model = pendulum_trpo()
+    path = tmp_path / "reward.airl"
+    airl = AIRLCallback(
+        pendulum_demos,
+        seed=0,
+        disc_batch_size=16,
+        disc_worker="inline",
+        save_reward_path=path,
+        save_reward_every=1,
+    )
+    probe = Probe(airl)
+    model.learn(64 * 3, callback=CallbackList([airl, probe]))
+    # fit 1 is collected at rollout 2's end, fit 3 when training ends
+    fits = [probe.snapshots[1]["net"], probe.snapshots[2]["net"], airl.reward_net.state_dict()]  # type: ignore[union-attr]
+    for round_, state in enumerate(fits, start=1):
+        saved = load_reward(tmp_path / f"reward-round{round_:05d}.airl").net.state_dict()
+        for key, value in state.items():
+            assert torch.equal(saved[key], value), (round_, key)
 
 
 class Checkpoints(BaseCallback):
