@@ -9,7 +9,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import pytest
@@ -32,7 +32,8 @@ class StartNet(BaseCallback):
 
     def __init__(self, airl: AIRLCallback) -> None:
         super().__init__()
-        self.airl, self.net = airl, None
+        self.airl = airl
+        self.net: dict[str, torch.Tensor] = {}
 
     def _on_training_start(self) -> None:
         assert self.airl.reward_net is not None
@@ -42,7 +43,10 @@ class StartNet(BaseCallback):
         return True
 
 
-def lagged_run(demos: Demonstrations, mode: str, rollouts: int) -> tuple[AIRLCallback, Any]:
+Mode = Literal["off", "inline", "process"]
+
+
+def lagged_run(demos: Demonstrations, mode: Mode, rollouts: int) -> tuple[AIRLCallback, Any]:
     model = pendulum_trpo()
     airl = AIRLCallback(demos, seed=0, disc_batch_size=16, disc_worker=mode)
     probe, start = Probe(airl), StartNet(airl)
