@@ -25,6 +25,9 @@ from tests.test_callback import Probe
 from tests.test_callback_options import pendulum_trpo
 
 ROOT = Path(__file__).resolve().parents[1]
+# Generous bounds for a child's start (import torch) and end: about 3 s on an idle machine,
+# far more on one whose cores other jobs hold. A bound that is hit fails the test.
+START = 600
 
 
 class StartNet(BaseCallback):
@@ -91,7 +94,7 @@ class ReadyWorker(ProcessWorker):
 
     def __init__(self, trainer: Any) -> None:
         super().__init__(trainer)
-        assert self.ready(timeout=60)
+        assert self.ready(timeout=START)
 
 
 @pytest.fixture
@@ -206,7 +209,7 @@ def test_a_script_without_a_main_guard_can_use_a_worker_process() -> None:
     # multiprocessing's spawn would re-run this script in the child and fail
     script = SCRIPT + "model.learn(192, callback=airl)\nprint('rounds', airl.n_rounds)\n"
     done = subprocess.run(
-        [sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120
+        [sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=START
     )
     assert done.returncode == 0, done.stderr[-2000:]
     assert "rounds 3" in done.stdout
@@ -220,7 +223,7 @@ def test_a_ready_worker_process_fits_as_inline_does(pendulum_demos: Demonstratio
     twin = copy.deepcopy(airl.trainer)  # the same model and Adam state, run inline
     worker = ProcessWorker(airl.trainer)
     try:
-        assert worker.ready(timeout=60)
+        assert worker.ready(timeout=START)
         for _ in range(2):  # the second job starts from the first's Adam state
             job, _ = airl.disc_job()
             worker.submit(job)
@@ -238,7 +241,7 @@ def test_a_ready_worker_process_fits_as_inline_does(pendulum_demos: Demonstratio
             assert torch.equal(a["exp_avg"], b["exp_avg"]) and a["step"] == b["step"]
     finally:
         worker.close()
-    assert worker._process.wait(timeout=30) == 0  # its pipe closed, it ended cleanly
+    assert worker._process.wait(timeout=START) == 0  # its pipe closed, it ended cleanly
 
 
 def test_a_worker_process_that_dies_is_named(pendulum_demos: Demonstrations) -> None:
@@ -247,7 +250,7 @@ def test_a_worker_process_that_dies_is_named(pendulum_demos: Demonstrations) -> 
     model.learn(64, callback=airl)  # builds the trainer; the worker is closed after
     assert airl.trainer is not None
     worker = ProcessWorker(airl.trainer)
-    assert worker.ready(timeout=60)
+    assert worker.ready(timeout=START)
     worker._process.kill()
     worker._process.wait()
     job, _ = airl.disc_job()
@@ -273,7 +276,7 @@ def test_a_worker_process_ends_with_its_killed_parent() -> None:
         parent.wait()
         assert parent.stdout is not None
         parent.stdout.close()
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + START
     while running(child) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not running(child), "the worker process outlived its parent"
