@@ -54,14 +54,18 @@ class LaggedRounds:
     probe: Any
     disc_job: Any
 
+    def _round_name(self) -> str:
+        """The round being finished, as errors and warnings name it."""
+        return f"AIRLCallback round {self.n_rounds + 1} (after {self.num_timesteps} steps)"
+
     def check_metrics(self, metrics: dict[str, float]) -> None:
         """A clear error where the fit diverged (before its reward is used or saved)."""
-        round_ = f"AIRLCallback round {self.n_rounds + 1} (after {self.num_timesteps} steps)"
-        require_finite(list(metrics.values()), f"{round_}: the discriminator's metrics", DIVERGED)
+        what = f"{self._round_name()}: the discriminator's metrics"
+        require_finite(list(metrics.values()), what, DIVERGED)
 
     def end_round(self, metrics: dict[str, float], reward: np.ndarray | None) -> None:
         """Count a finished fit: fold it into the average, log it, snapshot it."""
-        round_ = f"AIRLCallback round {self.n_rounds + 1} (after {self.num_timesteps} steps)"
+        round_ = self._round_name()
         self.n_rounds += 1
         self._update_average()
         self.log_round(metrics, reward)
@@ -91,7 +95,7 @@ class LaggedRounds:
     def lagged_round(self, rows: Rollout, replayed: Rollout) -> None:
         """Relabel this rollout with the reward model as it stands, then submit its fit."""
         assert self.worker is not None
-        self.finish_pending()
+        self.settle()
         reward = self.relabel(rows)
         # the g this rollout was relabelled by, not the fit's result (that is one round on)
         self.logger.record("airl/reward_mean", float(reward.mean()))
@@ -104,8 +108,9 @@ class LaggedRounds:
         assert isinstance(job, DiscJob)
         self.worker.submit(job)
 
-    def finish_pending(self) -> None:
-        """Collect the submitted fit, if any, into the reward model and end its round."""
+    def settle(self) -> None:
+        """Collect the submitted fit, if any, into the reward model (and Adam) and end its
+        round: at the next rollout end, for a checkpoint, a reward file or the run's end."""
         result = self.worker.collect() if self.worker is not None else None
         if result is None:
             return
@@ -115,16 +120,10 @@ class LaggedRounds:
         self.check_metrics(metrics)
         self.end_round(metrics, None)
 
-    def settle(self) -> None:
-        """Collect the pending fit, if any (for a checkpoint, a reward file or the run's end):
-        then this process's reward model and Adam hold every fit so far."""
-        self.finish_pending()
-
     def stop_worker(self) -> None:
         """Settle and close this ``learn`` call's worker, if it has one."""
-        if getattr(self, "worker", None) is None:
+        if self.worker is None:
             return
         self.settle()
-        assert self.worker is not None
         self.worker.close()
         self.worker = None

@@ -15,7 +15,7 @@ from gymnasium import spaces
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecNormalize
 
-from airl_wrappers.disc_worker import DiscJob, run_steps
+from airl_wrappers.disc_worker import DiscJob, run_steps, state_copy
 from airl_wrappers.discriminator import Batch, DiscriminatorTrainer
 from airl_wrappers.errors import LogPiLockWarning, log_pi_lock_message
 from airl_wrappers.metrics import pearson
@@ -140,7 +140,7 @@ class DiscriminatorRounds:
         assert self.reward_net is not None
         expert, policy, metrics = self._disc_batches()
         seed = int(torch.randint(2**62, (), generator=self.generator))
-        state = {k: v.detach().clone() for k, v in self.reward_net.state_dict().items()}
+        state = state_copy(self.reward_net)
         n, size = self.n_disc_updates(), self.disc_batch_size
         job = DiscJob(state, expert, policy, n, size, self.disc_grad_penalty_every, seed)
         return job, metrics

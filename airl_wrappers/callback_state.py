@@ -47,7 +47,7 @@ class CallbackState:
     model: Any
     # Set by load_state_dict before the model is known; the callback applies it at set-up.
     _pending_state: dict[str, Any] | None
-    settle: Any  # LaggedRounds': brings a lagged fit and its worker's Adam state home
+    settle: Any  # LaggedRounds': collects a lagged fit still pending
     absorbing_log_pi: str
     absorbing_lr_scale: float | str
     recorder: RolloutRecorder  # built at set-up, before a pending state is applied

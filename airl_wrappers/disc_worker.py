@@ -80,6 +80,11 @@ def run_steps(
     return totals
 
 
+def state_copy(net: torch.nn.Module) -> dict[str, torch.Tensor]:
+    """``net``'s state dict as tensors of its own, which later updates do not change."""
+    return {k: v.detach().clone() for k, v in net.state_dict().items()}
+
+
 def run_job(
     trainer: DiscriminatorTrainer, job: DiscJob, optimizer_state: dict[str, Any] | None = None
 ) -> DiscResult:
@@ -95,8 +100,7 @@ def run_job(
         metrics = run_steps(trainer, job.expert, job.policy, job.steps, job.size, job.penalty_every)
     finally:
         trainer.generator = kept
-    state = {k: v.detach().clone() for k, v in net.state_dict().items()}
-    return DiscResult(state, metrics)
+    return DiscResult(state_copy(net), metrics)
 
 
 class DiscWorker(Protocol):
